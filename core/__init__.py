@@ -1,0 +1,16 @@
+"""sketchwb's numerical core: numpy and scipy only (no FreeCAD, no OCP).
+
+Modules
+-------
+bspline     the curve value type :class:`BSplineCurve` and its JSON form
+fitting     least-squares stroke fitting onto a multiresolution level
+filterbank  the endpoint-interpolating cubic B-spline wavelet filter bank
+multires    every level, fractional levels, C0/C1/C2 end constraints, sweep edits
+smoothing   smoothing of any curve, the tremor filter
+deviation   distances between curves
+points_io   reading points, strokes and curves
+"""
+
+from .bspline import BSplineCurve, CurveError
+
+__all__ = ["BSplineCurve", "CurveError"]

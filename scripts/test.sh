@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Run every test:
+#   1. the whole pytest suite in .venv (numpy 2.x, build123d, cadquery);
+#   2. the core tests again under FreeCAD's own Python (Debian's numpy and scipy),
+#      inside freecadcmd, and the FreeCAD tests (headless, then the GUI under Xvfb).
+# Where FreeCAD is not installed, part 2 is skipped with a message, except in CI
+# (CI=true), where it must run.
+set -uo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+bash scripts/setup.sh || exit 1
+status=0
+echo "== pytest in .venv"
+.venv/bin/python -m pytest -q -p no:cacheprovider tests || status=1
+
+run_in_freecad() {  # run_in_freecad LABEL PYTEST-ARGS...
+    local label="$1"; shift
+    local res; res="$(mktemp)"
+    echo "== $label"
+    SKETCHWB_PYTEST_ARGS="$*" SKETCHWB_RESULT="$res" SKETCHWB_ROOT="$root" \
+        timeout 900 freecadcmd "$root/tests/freecad_pytest.py" 2>&1 | grep -v -E '^(FreeCAD [0-9]|\(c\) Juergen|FreeCAD is free|FreeCAD wouldn|  #)'
+    local rc; rc="$(cat "$res" 2>/dev/null || echo 99)"; rm -f "$res"
+    if [ "$rc" != 0 ]; then echo "$label: failed (exit $rc)"; status=1; fi
+}
+
+if command -v freecadcmd >/dev/null 2>&1; then
+    run_in_freecad "core tests under FreeCAD's Python" tests/core
+    if [ -d tests/freecad ]; then
+        run_in_freecad "FreeCAD tests (headless)" tests/freecad
+    fi
+elif [ "${CI:-}" = "true" ]; then
+    echo "FreeCAD (freecadcmd) is not installed; in CI the FreeCAD tests must run" >&2
+    status=1
+else
+    echo "== FreeCAD not installed: skipping the core tests under FreeCAD's Python and the FreeCAD tests"
+    echo "   (Debian: apt-get install -y freecad python3-pytest python3-hypothesis)"
+fi
+[ "$status" = 0 ] && echo "== all test runs passed" || echo "== some test runs FAILED"
+exit "$status"
