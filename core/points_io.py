@@ -74,14 +74,15 @@ def _read_csv(text: str, where: str) -> Stroke:
     except ValueError:
         names = [c.lower() for c in rows[0]]
         rows = rows[1:]
+    if not rows:
+        raise CurveError(f"{where}: no points in the file")
+    widths = {len(r) for r in rows}
+    if len(widths) > 1:
+        raise CurveError(f"{where}: every line must have the same number of columns, found {sorted(widths)}")
     try:
         a = np.array([[float(c) for c in r] for r in rows], dtype=float)
     except ValueError as err:
         raise CurveError(f"{where}: not a number: {err}") from None
-    except Exception:
-        raise CurveError(f"{where}: every line must have the same number of columns") from None
-    if a.ndim != 2:
-        raise CurveError(f"{where}: every line must have the same number of columns")
     ncol = a.shape[1]
     if names is None:
         names = ["x", "y", "z", "t"][:ncol] if ncol <= 4 else None

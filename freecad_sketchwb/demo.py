@@ -166,7 +166,7 @@ def _figure(pts, fit, filtered, filter_level, results, out: Path) -> dict:
         import matplotlib.pyplot as plt
     except ImportError:
         return {}
-    fig, axes = plt.subplots(2, 1, figsize=(11, 8.5), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(13, 8), sharex=True)
     for ax, cont in zip(axes, ("C0", "C1")):
         ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color="0.7", label="pen samples")
         u = np.linspace(0, 1, 1500)
@@ -179,7 +179,7 @@ def _figure(pts, fit, filtered, filter_level, results, out: Path) -> dict:
         ax.plot(ends[:, 0], ends[:, 1], "ko", ms=4)
         ax.set_aspect("equal")
         ax.set_title(f"Fractional-level smoothing with {cont} ends")
-        ax.legend(loc="lower center", fontsize=8, ncol=3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.tight_layout()
     files = {}
     for ext in ("png", "svg"):
