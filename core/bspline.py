@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -289,15 +289,3 @@ def _rational_derivatives(hom: BSpline, u: np.ndarray, nu: int) -> np.ndarray:
         C.append(v / w[0])
     return C[nu]
 
-
-def as_curve(obj: Any) -> BSplineCurve:
-    """Accept a :class:`BSplineCurve` or its dict form."""
-    if isinstance(obj, BSplineCurve):
-        return obj
-    return BSplineCurve.from_dict(obj)
-
-
-def iter_spans(knots: np.ndarray) -> Iterable[tuple[float, float]]:
-    """Non-empty knot spans ``(t_i, t_{i+1})``."""
-    u = np.unique(knots)
-    return zip(u[:-1], u[1:])

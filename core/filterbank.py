@@ -323,8 +323,3 @@ def synthesis_step(Cc: np.ndarray, D: np.ndarray | None, j: int) -> np.ndarray:
         C = C + wavelet_matrix(j) @ D
     return C
 
-
-def l2_project_down(C: np.ndarray, j: int) -> np.ndarray:
-    """Coarse poles only (one analysis step without the details)."""
-    j = _check_level(j, 1)
-    return coarse_gram_factor(j - 1).solve(_analysis_operator(j) @ C)

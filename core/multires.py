@@ -49,7 +49,6 @@ from functools import lru_cache
 from typing import Literal, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.interpolate import BSpline
 
 from . import filterbank as fb
@@ -206,12 +205,6 @@ class Multiresolution:
             levels[k] = fb.synthesis_step(levels[k - 1], self.details[k - 1], k)
         details = {k: v for k, v in self.details.items()}
         return Multiresolution(self.finest, self.lowest, levels, details, self.domain)
-
-    def l2_distance(self, a: np.ndarray, b: np.ndarray, level: int) -> float:
-        """L2 norm on ``[0, 1]`` between two level-``level`` curves given by poles."""
-        d = np.asarray(a) - np.asarray(b)
-        G = fb.gram_matrix(level)
-        return float(math.sqrt(max(np.sum(d * (G @ d)), 0.0)))
 
 
 def check_uniform_level(curve: BSplineCurve) -> int:

@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from core.bspline import BSplineCurve, CurveError, uniform_knots
 from core.multires import Multiresolution
-from oracles import cox_de_boor, cox_de_boor_derivative, dense_projection, gauss_nodes, uniform_level_knots
+from oracles import cox_de_boor, cox_de_boor_derivative, dense_projection, gauss_nodes
 
 
 def fine_curve(n=7, dim=2, seed=0):
@@ -18,7 +18,6 @@ def fine_curve(n=7, dim=2, seed=0):
 
 
 def dense_inputs(curve):
-    n = curve.n_poles
     x, w = gauss_nodes(np.unique(curve.knots), 6)
     return x, w, cox_de_boor(curve.knots, 3, x) @ curve.poles
 

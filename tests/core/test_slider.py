@@ -6,7 +6,7 @@ import pytest
 from core.bspline import BSplineCurve, CurveError, uniform_knots
 from core.multires import Multiresolution
 from core.slider import LevelSlider
-from oracles import cox_de_boor, uniform_level_knots
+from oracles import cox_de_boor
 
 
 @pytest.mark.parametrize("cont", ["none", "C0", "C1"])
