@@ -272,6 +272,7 @@ class BandedSPD:
         self.u = u
         self.ab = ab
         self.n = A.shape[0]
+        self.matrix = A.tocsr()
 
         self._cb = cholesky_banded(ab)
 

@@ -122,16 +122,16 @@ def _schoenberg_whitney(knots: np.ndarray, u: np.ndarray, m: int) -> bool:
     sample strictly inside its support (then B^T B restricted to them is definite)."""
     lo = knots[1 : m - 1]
     hi = knots[5 : m + 3]
-    k = 0
     n = u.size
-    # samples 0 and n-1 are the interpolated end points
-    starts = np.searchsorted(u, lo, side="right")
-    for i in range(m - 2):
-        k = max(k, starts[i], 1)
-        if k >= n - 1 or not (u[k] < hi[i]):
-            return False
-        k += 1
-    return True
+    # samples 0 and n-1 are the interpolated end points.  Greedy matching:
+    # k_i = max(s_i, k_{i-1} + 1) with s_i the first usable sample after lo_i,
+    # i.e. k_i - i = running maximum of s_i - i.
+    s = np.maximum(np.searchsorted(u, lo, side="right"), 1)
+    i = np.arange(m - 2)
+    k = np.maximum.accumulate(s - i) + i
+    if k[-1] >= n - 1:
+        return False
+    return bool(np.all(u[k] < hi))
 
 
 def fit_stroke(points, level: int | None = None) -> StrokeFit:

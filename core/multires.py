@@ -168,7 +168,10 @@ class Multiresolution:
         return self._cache[key]
 
     def _constrained(self, j: int, r: int) -> np.ndarray:
-        left, right = self.end_derivatives(r)
+        key = ("ends", r)
+        if key not in self._cache:
+            self._cache[key] = self.end_derivatives(r)
+        left, right = self._cache[key]
         return constrain_ends(self.levels[j], j, r, left, right)
 
     def fractional_poles(self, level: float, continuity: str = "none") -> tuple[int, np.ndarray]:
@@ -254,11 +257,20 @@ def constrain_ends(
     c[m - nfix :] = end_poles(j, signs * right)[::-1]
     if m == 2 * nfix:
         return c
-    G = fb.gram_matrix(j).tocsr()
-    free = np.arange(nfix, m - nfix)
+    Guu, Guf = _free_blocks(j, nfix)
+    free = slice(nfix, m - nfix)
     fixed = np.r_[np.arange(nfix), np.arange(m - nfix, m)]
-    Gu = G[free]
-    Guu, Guf = Gu[:, free], Gu[:, fixed]
-    rhs = Guu @ C[free] + Guf @ (C[fixed] - c[fixed])
-    c[free] = fb.BandedSPD(Guu).solve(rhs)
+    rhs = Guu.matrix @ C[free] + Guf @ (C[fixed] - c[fixed])
+    c[free] = Guu.solve(rhs)
     return c
+
+
+@lru_cache(maxsize=128)
+def _free_blocks(j: int, nfix: int) -> tuple[fb.BandedSPD, sp.csr_matrix]:
+    """Gram blocks (free x free, factored; free x fixed) of level ``j`` with
+    ``nfix`` poles fixed at each end.  They depend on ``(j, nfix)`` only."""
+    G = fb.gram_matrix(j).tocsr()
+    m = G.shape[0]
+    rows = G[nfix : m - nfix]
+    fixed = np.r_[np.arange(nfix), np.arange(m - nfix, m)]
+    return fb.BandedSPD(rows[:, nfix : m - nfix]), rows[:, fixed].tocsr()
