@@ -14,20 +14,26 @@ echo "== pytest in .venv"
 .venv/bin/python -m pytest -q -p no:cacheprovider tests || status=1
 
 run_in_freecad() {  # run_in_freecad LABEL PYTEST-ARGS...
+    # in a throw-away FreeCAD user folder (HOME in a temp dir, sketchwb linked
+    # in as an addon), so the user's own FreeCAD settings are never touched
     local label="$1"; shift
-    local res; res="$(mktemp)"
+    local tmp; tmp="$(mktemp -d /tmp/sketchwb-fc.XXXXXX)"
     echo "== $label"
-    SKETCHWB_PYTEST_ARGS="$*" SKETCHWB_RESULT="$res" SKETCHWB_ROOT="$root" \
-        timeout 900 freecadcmd "$root/tests/freecad_pytest.py" 2>&1 | grep -v -E '^(FreeCAD [0-9]|\(c\) Juergen|FreeCAD is free|FreeCAD wouldn|  #)'
-    local rc; rc="$(cat "$res" 2>/dev/null || echo 99)"; rm -f "$res"
+    (
+        export SKETCHWB_ROOT="$root"
+        . "$root/tests/gui/fc_env.sh" "$tmp/env" || exit 99
+        SKETCHWB_PYTEST_ARGS="$*" SKETCHWB_RESULT="$tmp/result" \
+            timeout 900 freecadcmd "$root/tests/freecad_pytest.py" 2>&1 \
+            | grep -v -E '^(FreeCAD [0-9]|\(c\) Juergen|FreeCAD is free|FreeCAD wouldn|  #)'
+    )
+    local rc; rc="$(cat "$tmp/result" 2>/dev/null || echo 99)"; rm -rf "$tmp"
     if [ "$rc" != 0 ]; then echo "$label: failed (exit $rc)"; status=1; fi
 }
 
 if command -v freecadcmd >/dev/null 2>&1; then
     run_in_freecad "core tests under FreeCAD's Python" tests/core
-    if [ -d tests/freecad ]; then
-        run_in_freecad "FreeCAD tests (headless)" tests/freecad
-    fi
+    run_in_freecad "FreeCAD tests (headless)" tests/freecad
+    bash tests/gui/run_gui_tests.sh || status=1
 elif [ "${CI:-}" = "true" ]; then
     echo "FreeCAD (freecadcmd) is not installed; in CI the FreeCAD tests must run" >&2
     status=1

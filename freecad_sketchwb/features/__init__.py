@@ -1,0 +1,19 @@
+"""The workbench's operations, headless: usable from freecadcmd, macros and tests.
+
+Per feature (after FreeCAD's Draft): a ``make_x()`` function that creates the
+document object, and the object's proxy class.  View providers, commands and
+task panels live in :mod:`freecad_sketchwb.gui`, imported only with the GUI.
+
+Modules
+-------
+base     property helpers, the version stamp, the proxy base class
+sources  selected edges, wires, vertices -> one core curve or points
+fit      ``make_fit``: points, a polyline or a wire -> one B-spline (FitFeature)
+smooth   ``make_smooth``: a curve at a real multiresolution level (SmoothFeature)
+info     poles, knots, degree and deviation of a curve, as text
+
+Saved documents name the proxy classes by module path
+(``freecad_sketchwb.features.smooth.SmoothFeature``,
+``freecad_sketchwb.features.fit.FitFeature``): keep these paths, or leave an
+alias behind when a class moves.  Nothing here imports numpy at package import.
+"""

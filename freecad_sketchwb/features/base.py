@@ -1,0 +1,153 @@
+"""What every sketchwb document object shares: properties, version stamp, proxy base.
+
+The version comes from one place, :data:`freecad_sketchwb.__version__`; each
+object stores the version that last built it in ``SketchwbVersion`` (read
+only), which :meth:`FeatureProxy.onDocumentRestored` can use to migrate old
+objects.  Results are computed only in ``execute``; a failure raises
+:class:`~core.bspline.CurveError` there, which FreeCAD shows on the object.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import FreeCAD
+
+from freecad_sketchwb import __version__
+
+__all__ = ["VERSION", "FeatureProxy", "add_property", "set_read_only", "new_feature", "normalise_links", "link_value"]
+
+VERSION = __version__
+#: Property group of the inputs and of the computed values.
+INPUT_GROUP = "Sketchwb"
+RESULT_GROUP = "Result"
+
+
+def add_property(obj, kind: str, name: str, group: str, doc: str, value: Any = None, read_only: bool = False) -> None:
+    """Add a property if the object lacks it (old documents get new ones this way)."""
+    if name not in obj.PropertiesList:
+        obj.addProperty(kind, name, group, doc)
+        if value is not None:
+            setattr(obj, name, value)
+    if read_only:
+        set_read_only(obj, name)
+
+
+def set_read_only(obj, name: str) -> None:
+    obj.setEditorMode(name, 1)
+
+
+def _is_object(x: Any) -> bool:
+    return hasattr(x, "TypeId") and hasattr(x, "Document")
+
+
+def _is_pair(x: Any) -> bool:
+    if not (isinstance(x, (tuple, list)) and len(x) == 2 and _is_object(x[0])):
+        return False
+    subs = x[1]
+    return isinstance(subs, str) or (isinstance(subs, (tuple, list)) and all(isinstance(s, str) for s in subs))
+
+
+def normalise_links(source: Any) -> list[tuple[Any, tuple[str, ...]]]:
+    """The value of an ``App::PropertyLinkSubList`` from friendly forms.
+
+    Accepts a document object (all of it), ``(obj, "Edge1")``,
+    ``(obj, ["Edge1", "Edge2"])``, or a list of these.  The order is kept.
+    """
+    from core.bspline import CurveError
+
+    def one(item: Any) -> tuple[Any, tuple[str, ...]]:
+        if _is_object(item):
+            return item, ()
+        if _is_pair(item):
+            obj, subs = item
+            if isinstance(subs, str):
+                subs = (subs,)
+            return obj, tuple(s for s in subs if s)
+        raise CurveError(f"a source is a document object or (object, sub-element names); got {item!r}")
+
+    if source is None:
+        return []
+    if _is_object(source) or _is_pair(source):
+        return [one(source)]
+    try:
+        items = list(source)
+    except TypeError:
+        raise CurveError(f"a source is a document object or (object, sub-element names); got {source!r}") from None
+    return [one(item) for item in items]
+
+
+def link_value(links: Sequence[tuple[Any, Sequence[str]]]) -> list:
+    """What to assign to an ``App::PropertyLinkSubList``: a whole object needs an
+    empty sub-name (an empty tuple would drop the link)."""
+    return [(obj, tuple(subs) if subs else "") for obj, subs in links]
+
+
+def new_feature(doc, name: str, proxy_cls, view_provider: str | None):
+    """Create a ``Part::FeaturePython`` with ``proxy_cls`` and, with the GUI up,
+    the view provider class named ``view_provider`` in
+    :mod:`freecad_sketchwb.gui.view_providers`."""
+    doc = doc or FreeCAD.ActiveDocument
+    if doc is None:
+        from core.bspline import CurveError
+
+        raise CurveError("no active document: create or open one first")
+    obj = doc.addObject("Part::FeaturePython", name)
+    proxy_cls(obj)
+    if FreeCAD.GuiUp and view_provider:
+        from freecad_sketchwb.gui import view_providers
+
+        getattr(view_providers, view_provider)(obj.ViewObject)
+    return obj
+
+
+class FeatureProxy:
+    """Base of the sketchwb proxies.  Subclasses set :attr:`TYPE` and define
+    :meth:`setup_properties` (idempotent) and :meth:`execute`."""
+
+    TYPE = "Sketchwb::Feature"
+
+    def __init__(self, obj):
+        self.Type = self.TYPE
+        obj.Proxy = self
+        self._setup(obj)
+        obj.SketchwbVersion = VERSION
+
+    def _setup(self, obj) -> None:
+        add_property(obj, "App::PropertyString", "SketchwbVersion", "Base",
+                     "sketchwb version that last built this object", read_only=True)
+        self.setup_properties(obj)
+
+    def setup_properties(self, obj) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def onDocumentRestored(self, obj) -> None:
+        """Add properties that newer versions introduced; the stored
+        ``SketchwbVersion`` tells which migration applies (none so far)."""
+        self._setup(obj)
+
+    def stamp(self, obj) -> None:
+        if obj.SketchwbVersion != VERSION:
+            obj.SketchwbVersion = VERSION
+
+    # persistence: FreeCAD 0.20 calls __getstate__/__setstate__, 1.x dumps/loads
+    def __getstate__(self) -> dict:
+        return {"Type": self.TYPE}
+
+    def __setstate__(self, state) -> None:
+        self.Type = (state or {}).get("Type", self.TYPE) if isinstance(state, dict) else self.TYPE
+
+    def dumps(self) -> dict:
+        return self.__getstate__()
+
+    def loads(self, state) -> None:
+        self.__setstate__(state)
+
+
+def links_text(links: Sequence[tuple[Any, Sequence[str]]]) -> str:
+    """``Sketch:Edge1,Edge2; Wire`` for messages."""
+    parts = []
+    for obj, subs in links:
+        subs = [s for s in subs if s]
+        parts.append(f"{obj.Label}:{','.join(subs)}" if subs else obj.Label)
+    return "; ".join(parts) if parts else "(nothing)"

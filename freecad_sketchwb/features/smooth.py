@@ -1,0 +1,209 @@
+"""Smooth: the source curve at a real multiresolution level, as a parametric object.
+
+``make_smooth(source, level, continuity)`` creates a ``Part::FeaturePython``
+whose ``execute`` runs :func:`core.smoothing.smooth` on the source edges
+(joined into one curve by :mod:`.sources`): the source is refitted onto a
+uniform cubic with ``2**n + 3`` poles when it is not one already
+(:func:`core.smoothing.to_uniform_level`; ``n`` is ``FinestLevel``), and the
+result is :math:`f^{L} = (1 - t) f^{j} + t f^{j+1}` for ``L = j + t`` (thesis
+4.5) with the end conditions of thesis 4.7 (``none``, ``C0``: end points kept,
+``C1``: also end tangents, ``C2``: also curvature).  ``Level`` runs over
+``[0, FinestLevel]``; a level outside fails the recompute with a message.
+
+:class:`SmoothSession` is the live preview's model: the refit and the
+:class:`~core.multires.Multiresolution` are built once per source, display
+parameters and collocation matrices once per level, so one slider step costs a
+sparse product (see the GUI test for the timing).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .base import (
+    INPUT_GROUP,
+    RESULT_GROUP,
+    FeatureProxy,
+    add_property,
+    link_value,
+    new_feature,
+    normalise_links,
+)
+
+__all__ = ["make_smooth", "SmoothFeature", "SmoothSession", "CONTINUITIES", "DEFAULT_CONTINUITY"]
+
+CONTINUITIES = ("none", "C0", "C1", "C2")
+DEFAULT_CONTINUITY = "C0"
+#: Display samples of the preview: 8 a span of the finest level, within these bounds.
+MIN_DISPLAY_SAMPLES = 513
+MAX_DISPLAY_SAMPLES = 16385
+
+
+def make_smooth(source: Any, level: float, continuity: str = DEFAULT_CONTINUITY, doc=None, name: str = "Smooth"):
+    """Create a Smooth object (not recomputed; call ``doc.recompute()``).
+
+    Parameters
+    ----------
+    source
+        A document object, ``(obj, "Edge1")``, ``(obj, ["Edge1", "Edge2"])`` or a
+        list of these: edges meeting end to end, or whole wires.
+    level : float
+        Real level ``L >= 0`` (at most the source's finest level, checked on
+        recompute).
+    continuity : {"none", "C0", "C1", "C2"}
+        End conditions kept from the source (thesis 4.7).
+
+    Raises
+    ------
+    CurveError
+        A selection that is not a curve, a level that is not a number >= 0, an
+        unknown continuity.  Nothing is added to the document then.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.5 and 4.7.
+    """
+    from core.bspline import CurveError
+    from core.multires import parse_continuity
+
+    from .sources import resolve_curve
+
+    links = normalise_links(source)
+    resolve_curve(links, what="Smooth")
+    try:
+        L = float(level)
+    except (TypeError, ValueError):
+        raise CurveError(f"level must be a number, got {level!r}") from None
+    if not (math.isfinite(L) and L >= 0.0):
+        raise CurveError(f"level must be a number >= 0, got {level!r}")
+    cont = parse_continuity(continuity)
+    obj = new_feature(doc, name, SmoothFeature, "ViewProviderSmooth")
+    obj.Source = link_value(links)
+    obj.Level = L
+    obj.Continuity = cont
+    return obj
+
+
+class SmoothFeature(FeatureProxy):
+    """Proxy of a Smooth object (path kept stable: saved documents name it)."""
+
+    TYPE = "Sketchwb::Smooth"
+
+    def setup_properties(self, obj) -> None:
+        add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
+                     "Edges meeting end to end, or whole wires, joined into the curve to smooth")
+        add_property(obj, "App::PropertyFloat", "Level", INPUT_GROUP,
+                     "Real multiresolution level L: 0 is one cubic Bezier segment, "
+                     "FinestLevel is the source itself (refitted); the result has 2**ceil(L) + 3 poles", 0.0)
+        if "Continuity" not in obj.PropertiesList:
+            obj.addProperty("App::PropertyEnumeration", "Continuity", INPUT_GROUP,
+                            "What the result keeps of the source at both ends: none, C0 end points, "
+                            "C1 also tangents, C2 also curvature")
+            obj.Continuity = list(CONTINUITIES)
+            obj.Continuity = DEFAULT_CONTINUITY
+        add_property(obj, "App::PropertyInteger", "FinestLevel", RESULT_GROUP,
+                     "Finest level of the source (2**n + 3 poles after the refit)", read_only=True)
+        add_property(obj, "App::PropertyInteger", "PoleCount", RESULT_GROUP, "Poles of the result", read_only=True)
+        add_property(obj, "App::PropertyInteger", "SourcePoles", RESULT_GROUP, "Poles of the source curve",
+                     read_only=True)
+        add_property(obj, "App::PropertyLength", "Deviation", RESULT_GROUP,
+                     "Largest distance between the result and the source (Hausdorff)", read_only=True)
+        add_property(obj, "App::PropertyLength", "RefitDeviation", RESULT_GROUP,
+                     "Distance of the uniform refit from the source (0 when none was needed)", read_only=True)
+        add_property(obj, "App::PropertyString", "SourceConversion", RESULT_GROUP,
+                     "How the source edges became one B-spline", read_only=True)
+
+    def execute(self, obj) -> None:
+        from core.smoothing import smooth
+
+        from .. import part_bridge as pb
+        from .sources import resolve_curve
+
+        src = resolve_curve(obj.Source, what="Smooth")
+        res = smooth(src.curve, obj.Level, obj.Continuity)
+        obj.Shape = pb.to_part_edge(res.curve)
+        obj.FinestLevel = int(res.finest_level)
+        obj.PoleCount = int(res.curve.n_poles)
+        obj.SourcePoles = int(src.curve.n_poles)
+        obj.Deviation = float(res.deviation)
+        obj.RefitDeviation = float(res.refit_deviation)
+        obj.SourceConversion = src.conversion.describe()
+        self.stamp(obj)
+
+
+def display_samples(finest: int) -> int:
+    """Preview samples: 8 a span of the finest level, within the module bounds."""
+    return int(min(MAX_DISPLAY_SAMPLES, max(MIN_DISPLAY_SAMPLES, 8 * 2**finest + 1)))
+
+
+class SmoothSession:
+    """The preview's model of one source: refit, levels, display matrices.
+
+    Parameters
+    ----------
+    links : optional
+        A source as for :func:`make_smooth`; or give ``curve``.
+    curve : BSplineCurve, optional
+    samples : int, optional
+        Display samples (default :func:`display_samples`).
+
+    ``points(L, c)`` gives the display polyline ``(samples, 3)`` of exactly the
+    curve ``make_smooth`` would create with level ``L`` and continuity ``c``.
+    """
+
+    def __init__(self, links: Any = None, curve=None, samples: int | None = None):
+        import numpy as np
+        from scipy.interpolate import BSpline
+
+        from core.multires import Multiresolution, level_knots
+        from core.smoothing import to_uniform_level
+
+        from .sources import resolve_curve
+
+        self.description = ""
+        self.conversion = None
+        if curve is None:
+            resolved = resolve_curve(normalise_links(links), what="Smooth")
+            curve = resolved.curve
+            self.description = resolved.description
+            self.conversion = resolved.conversion
+        self.source = curve
+        self.fine, self.refit_deviation = to_uniform_level(curve)
+        self.mr = Multiresolution.from_curve(self.fine)
+        self.finest = int(self.mr.finest)
+        n = display_samples(self.finest) if samples is None else int(samples)
+        self.u = np.linspace(0.0, 1.0, n)
+        self._design = {
+            k: BSpline.design_matrix(self.u, level_knots(k), 3).tocsr() for k in range(self.mr.lowest, self.finest + 1)
+        }
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.u.size)
+
+    def poles(self, level: float, continuity: str):
+        """``(k, poles)``: the result's poles on the knots of level ``k = ceil(level)``."""
+        return self.mr.fractional_poles(level, continuity)
+
+    def points(self, level: float, continuity: str):
+        """Display points ``(samples, 3)`` of the result (z = 0 for a plane curve)."""
+        return self.points_of(*self.poles(level, continuity))
+
+    def points_of(self, k: int, poles):
+        """Display points of the level-``k`` curve with these poles."""
+        import numpy as np
+
+        P = self._design[k] @ poles
+        if P.shape[1] == 2:
+            P = np.c_[P, np.zeros(P.shape[0])]
+        return P
+
+    def curve(self, level: float, continuity: str):
+        return self.mr.curve(level, continuity)
+
+    def deviation(self, level: float, continuity: str) -> float:
+        """Hausdorff distance of the result from the source (as the object reports)."""
+        from core.deviation import hausdorff_deviation
+
+        return hausdorff_deviation(self.curve(level, continuity), self.source)

@@ -1,0 +1,136 @@
+"""The Fit task panel: level (or automatic), tremor filter, live preview.
+
+The points are resolved once when the panel opens (vertices in selection
+order, a polyline's vertices, or samples along a wire) and shown as markers;
+each change of an input refits them (:func:`~freecad_sketchwb.features.fit.fit_points`)
+and redraws the curve.  OK commits ``make_fit(...)`` (edit mode: the object's
+new settings) as one undo step; Cancel leaves the document untouched.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+from PySide import QtGui
+
+from .panel_base import PreviewPanel, links_code, spin_row
+
+__all__ = ["FitTaskPanel"]
+
+#: Display samples of the fitted curve: per pole, within bounds.
+SAMPLES_PER_POLE = 16
+MIN_SAMPLES, MAX_SAMPLES = 256, 16384
+
+
+class FitTaskPanel(PreviewPanel):
+    TITLE = "Fit"
+    ICON = "fit"
+    TRANSACTION = "Fit"
+
+    def __init__(self, links: Sequence[tuple[Any, Sequence[str]]], level: int | None = None,
+                 tremor_filter: bool = False, strength: float | None = None, edit_object=None):
+        from core.fitting import clean_points
+        from freecad_sketchwb.features.sources import resolve_points
+
+        self.links = [(o, tuple(s)) for o, s in links]
+        self.resolved = resolve_points(self.links)
+        clean_points(self.resolved.points)  # too few / bad points: refused before the panel opens
+        super().__init__(self.links[0][0].Document, edit_object, markers=True)
+        try:
+            self._build(level, tremor_filter, strength)
+        except BaseException:
+            self.abandon()
+            raise
+
+    def _build(self, level: int | None, tremor_filter: bool, strength: float | None) -> None:
+
+        src = QtGui.QLabel(f"Source: {self.resolved.description}\n{self.resolved.how}")
+        src.setWordWrap(True)
+        self.layout.addWidget(src)
+
+        self.level_spin = QtGui.QSpinBox()
+        self.level_spin.setObjectName("sketchwbFitLevel")
+        self.level_spin.setRange(-1, 16)
+        self.level_spin.setSpecialValueText("automatic")
+        self.level_spin.setToolTip("Level j: 2**j + 3 poles; automatic: about four points a span")
+        self.layout.addLayout(spin_row("Level:", self.level_spin))
+
+        self.filter_box = QtGui.QCheckBox("Tremor filter")
+        self.filter_box.setObjectName("sketchwbFitFilter")
+        self.filter_box.setToolTip("Smooth the fit at a fractional level to take out hand tremor (thesis 4.5)")
+        self.layout.addWidget(self.filter_box)
+        self.strength_spin = QtGui.QDoubleSpinBox()
+        self.strength_spin.setObjectName("sketchwbFitStrength")
+        self.strength_spin.setRange(-1.0, 16.0)
+        self.strength_spin.setDecimals(2)
+        self.strength_spin.setSingleStep(0.1)
+        self.strength_spin.setSpecialValueText("automatic")
+        self.layout.addLayout(spin_row("Filter strength (levels):", self.strength_spin))
+
+        self.result_label = QtGui.QLabel("")
+        self.result_label.setWordWrap(True)
+        self.layout.addWidget(self.result_label)
+        self.finish_layout()
+
+        self.level_spin.setValue(-1 if level is None else int(level))
+        self.filter_box.setChecked(bool(tremor_filter))
+        self.strength_spin.setValue(-1.0 if strength is None else float(strength))
+        self.strength_spin.setEnabled(bool(tremor_filter))
+        self.level_spin.valueChanged.connect(lambda _v: self.refresh())
+        self.strength_spin.valueChanged.connect(lambda _v: self.refresh())
+        self.filter_box.toggled.connect(self._on_filter)
+        self.preview.set_markers(self.resolved.points)
+        self.refresh()
+
+    @property
+    def level(self) -> int | None:
+        v = int(self.level_spin.value())
+        return None if v < 0 else v
+
+    @property
+    def strength(self) -> float | None:
+        v = float(self.strength_spin.value())
+        return None if v < 0 else round(v, 6)
+
+    @property
+    def tremor_filter(self) -> bool:
+        return bool(self.filter_box.isChecked())
+
+    def _on_filter(self, on: bool) -> None:
+        self.strength_spin.setEnabled(on)
+        self.refresh()
+
+    def compute(self) -> None:
+        import numpy as np
+
+        from freecad_sketchwb.features.fit import fit_points
+
+        out = fit_points(self.resolved.points, self.level, self.tremor_filter, self.strength)
+        c = out.curve
+        n = int(min(MAX_SAMPLES, max(MIN_SAMPLES, SAMPLES_PER_POLE * c.n_poles)))
+        P = c.sample(n)
+        if P.shape[1] == 2:
+            P = np.c_[P, np.zeros(n)]
+        self.preview.set_points(P)
+        rms = float(np.sqrt(np.mean(out.residuals**2)))
+        self.result_label.setText(
+            f"{out.fit.points.shape[0]} points -> {c.n_poles} poles (level {out.level:g}); "
+            f"distance of the points: max {out.residuals.max():.4g} mm, rms {rms:.4g} mm"
+        )
+
+    def commands(self) -> list[str]:
+        doc = f"App.getDocument({self.doc.Name!r})"
+        if self.edit_object is not None:
+            ref = f"{doc}.getObject({self.edit_object.Name!r})"
+            return [
+                f"{ref}.Level = {-1 if self.level is None else self.level}",
+                f"{ref}.TremorFilter = {self.tremor_filter!r}",
+                f"{ref}.FilterStrength = {-1.0 if self.strength is None else self.strength!r}",
+                f"{doc}.recompute()",
+            ]
+        return [
+            "import freecad_sketchwb.features.fit as sketchwb_fit",
+            f"sketchwb_fit.make_fit({links_code(self.doc, self.links)}, level={self.level!r}, "
+            f"tremor_filter={self.tremor_filter!r}, strength={self.strength!r}, doc={doc})",
+            f"{doc}.recompute()",
+        ]
