@@ -113,3 +113,10 @@ def test_demo_writes_its_outputs(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     assert (tmp_path / "d" / "demo.png").stat().st_size > 10_000
     assert (tmp_path / "d" / "demo.svg").exists()
+    try:
+        from freecad_sketchwb import occ
+    except ImportError:  # no OCP here (Debian's python)
+        return
+        # the STEP file holds every written curve, read back as edges
+        shape = occ.read_shape(tmp_path / "d" / "demo.step")
+        assert occ.count_topology(shape)["edges"] == 2 + len(summary["smoothed"])
