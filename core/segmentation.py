@@ -1,0 +1,675 @@
+"""Multi-level segmentation: feature points of a sketched curve (thesis 4.6).
+
+Two methods, selected by name (:data:`METHODS`), both on the filtered curve
+:math:`C` (thesis 4.5), both returning a :class:`Segmentation`:
+
+``"thesis"`` - the rule of thesis 4.6, read literally
+    1. :math:`c` = number of sign changes of the curvature
+       :math:`K = (C' \\times C'') / |C'|^3` of :math:`C` (samples with
+       :math:`|K|\\,\\ell <` :data:`CURVATURE_ZERO`, :math:`\\ell` the length, count as 0).
+    2. Baseline level :math:`j^*`: the C0-constrained levels :math:`C_j`
+       (:meth:`core.multires.Multiresolution.curve`, ``"C0"``) for
+       :math:`j = n-1, \\dots, 0` have :math:`c_j` sign changes; among the counts
+       :math:`c_j \\le c` take the largest, :math:`c^*`, and :math:`j^*` the
+       coarsest level with :math:`c_{j^*} = c^*` ("the same number of changes
+       ..., if it exists, or the number immediately lower"; ALGORITHMS.md:
+       "the coarsest"); if every level has more changes than :math:`C`, the
+       coarsest level with the fewest.
+    3. :math:`d_k = |C(t_k) - C_{j^*}(t_k)|` on :data:`GRAPH_SAMPLES` equally
+       spaced :math:`t_k` (ends included; :math:`d_1 = d_N = 0`), normalised:
+       :math:`D_k = d_k / \\max d`.
+    4. Proposed points: the local maxima of :math:`D` with :math:`D_k \\ge tr`.
+
+    The threshold formula is damaged in the text; it reads
+    "tr = 1 - d_m, c = 1;  (1 - d_m)/c <= tr <= (1 + d_m)/c, c > 1, with
+    d_m = min_k d_k the minimum value found".  The minimum of :math:`D` over
+    all samples is always 0 (the ends), which would make the rule empty, so
+    :math:`d_m` is read as the smallest *local maximum* of the normalised graph
+    (the smallest value "found" by the maximum search).  The c = 1 case is the
+    lower end of the c > 1 interval, so one formula covers both:
+
+    .. math::  tr = \\frac{1 - d_m}{\\max(c, 1)},
+
+    the lower (inclusive) end of the thesis's interval; c = 0 (no inflection)
+    is treated as c = 1.  ``threshold=`` overrides it.
+
+``"multiscale"`` (default) - a stronger rule in the same framework
+    The literal rule scores about 0.2 on real strokes (see
+    ``benchmarks/bench_segmentation.py``): one baseline and one threshold
+    relative to the largest peak cannot tell a corner from the far side of a
+    closed circle, and the distance graph of an L2 projection rings (several
+    lobes per corner).  This method works on the same filtered curve at
+    several scales at once, tied to the level spans: for the fractional
+    levels :math:`\\lambda \\in` :data:`SCALE_LEVELS` the window half-width is
+    :math:`h = \\ell\\,2^{-\\lambda}`, the span length of level :math:`\\lambda`
+    on an arc-length parametrised curve of length :math:`\\ell`.  At each
+    scale the corner strength is the *turning excess*
+
+    .. math::
+
+        E_h(s) = \\max\\Bigl(0,\\ |a_h(s)| - \\frac{|w_h|}{|w_H|}\\,
+                 \\max\\bigl(0, \\operatorname{sgn}(a_h)\\, a_H(s)\\bigr)\\Bigr),
+        \\qquad H = R\\,h,
+
+    where :math:`a_w(s)` is the signed angle between the chords
+    :math:`C(s) - C(s - w)` and :math:`C(s + w) - C(s)` and :math:`|w|` the
+    window lengths actually used.  On a circular arc both angles grow
+    linearly with the window, so :math:`E_h = 0`; on a straight run both are
+    0; at a corner of turning :math:`\\varphi` (rounded over less than
+    :math:`h`) :math:`E_h \\approx \\varphi (1 - 1/R)`: a difference-of-scales
+    (baseline at the coarser scale :math:`H`) on the curvature.  Scales are
+    processed from fine to coarse (scale-space persistence): a maximum of
+    :math:`E_h` is accepted when :math:`E_h \\ge` ``threshold`` x 180 degrees
+    (default :data:`CORNER_TURN`), or when :math:`E_h \\ge` half of that and
+    the pen moved slower than :data:`SLOW_SPEED` times its median speed
+    within :math:`\\pm h` (the pen slows down at corners; Sezgin, Stahovich &
+    Davis, PUI 2001) - the speed cue only when pen times are given; coarser
+    scales only add points farther than :data:`NMS_RADIUS` :math:`h` from
+    those already accepted, and their windows stop at accepted points (the
+    curve is, in effect, split there and each piece looked at more coarsely).
+    Points within :data:`END_FRACTION` of the length from either end are not
+    proposed (pen hooks at the stroke ends).
+
+    The constants were tuned on the real strokes of subjects s02 and s03
+    (``../shared/data/strokes``, classes with an implied corner count) and are
+    reported on s04-s05 as well; they are not tuned per class.
+
+Both methods also compute the thesis's baseline level, curvature changes and
+normalised distance graph, which the result carries for display.
+
+Defined results (documented behaviour)
+--------------------------------------
+* A straight stroke: no points (the turning excess and, on an exact line, the
+  distance graph are zero); not an error.
+* A closed stroke (start = end): treated as an open curve whose ends meet;
+  the closing point is an end, never proposed; a corner there is not interior.
+* One wild sample (a spike): :func:`segment_stroke` drops a single sample that
+  lies farther than :data:`SPIKE_FACTOR` median steps from both neighbours
+  while the neighbours are close together (:func:`drop_spikes`); the result is
+  that of the stroke without it.  Runs of several wild samples are not removed.
+* A very short stroke: fewer than 4 distinct points is a
+  :class:`~core.bspline.CurveError` (as :func:`core.fitting.fit_stroke`); from 4
+  points on the stroke is segmented (usually no points: the end zones cover it).
+* A stroke drawn back and forth over itself: the reversal is a cusp, a turn
+  of 180 degrees, and is proposed as one point; the two halves overlap.
+
+Limits of the multiscale rule
+-----------------------------
+* Without a slowing pen, corners turning less than about 60-65 degrees are
+  not proposed (the excess of a sharp turn is 5/6 of it, less the rounding of
+  the fit and the filter; the threshold is 40 degrees).
+* A tangent-continuous line-arc join (only the curvature jumps) is not a
+  corner and is not proposed.
+* Scales are fractions of the stroke's length: features closer together than
+  about 1/40 of it are not told apart; a corner rounded over a radius close
+  to the length of the runs beside it reads as an arc.
+* On the strokes, the thesis rule proposes points on every stroke, circles
+  included (the normalised graph always has a maximum of 1) and, with many
+  curvature changes, a threshold near 0 proposes nearly every lobe; the
+  benchmark prints its scores beside the multiscale rule's.
+
+References
+----------
+L. Chieppa, thesis (2009), 4.5, 4.6, figures 4.8-4.12 and 5.2-5.5.
+T. M. Sezgin, T. Stahovich, R. Davis, "Sketch based interfaces: early
+processing for sketch understanding", PUI 2001 (pen speed at corners).
+A. Witkin, "Scale-space filtering", IJCAI 1983 (persistence across scales).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from .bspline import BSplineCurve, CurveError
+from .fitting import DEFAULT_MAX_LEVEL, DUPLICATE_REL_TOL, chord_parameters, fit_stroke
+from .multires import Multiresolution
+from .smoothing import to_uniform_level, tremor_filter
+
+__all__ = [
+    "Segmentation",
+    "METHODS",
+    "DEFAULT_METHOD",
+    "segment",
+    "segment_stroke",
+    "stroke_level",
+    "drop_spikes",
+    "relative_speed",
+    "curvature_sign_changes",
+    "baseline_level",
+    "thesis_threshold",
+    "GRAPH_SAMPLES",
+    "CURVATURE_ZERO",
+    "SCALE_LEVELS",
+    "COARSE_RATIO",
+    "CORNER_TURN",
+    "SLOW_SPEED",
+    "END_FRACTION",
+    "NMS_RADIUS",
+    "MERGE_RADIUS",
+    "SPIKE_FACTOR",
+]
+
+METHODS = ("multiscale", "thesis")
+DEFAULT_METHOD = "multiscale"
+
+#: Samples of the distance graph and of every curve analysed (ends included).
+GRAPH_SAMPLES = 2049
+#: |K| times the curve's length below this counts as zero curvature (no sign).
+CURVATURE_ZERO = 1e-3
+#: A distance graph whose maximum is below this fraction of the curve's extent is zero.
+DISTANCE_FLOOR = 1e-9
+#: Thesis method: proposals closer than this (fraction of the parameter range) merge.
+MERGE_RADIUS = 0.02
+
+# Multiscale method (tuned on subjects s02-s03 of the $1 strokes, see the module doc).
+#: Fractional levels whose span length sets the window half-widths h.
+SCALE_LEVELS = (6.0, 5.5, 5.0, 4.5, 4.0)
+#: Coarse window H = COARSE_RATIO * h (the "baseline" scale).
+COARSE_RATIO = 6.0
+#: Default corner threshold on the turning excess, degrees (40 degrees = 2/9 of a half turn).
+CORNER_TURN = 40.0
+#: With a slow pen, a turning excess of half the threshold suffices ...
+SLOW_TURN_FACTOR = 0.5
+#: ... when the speed falls below this fraction of the median pen speed within +-h.
+SLOW_SPEED = 0.4
+#: No point within this fraction of the length from either end (pen hooks).
+END_FRACTION = 0.08
+#: At each scale, points closer than NMS_RADIUS * h to a stronger or an accepted one are dropped.
+NMS_RADIUS = 1.5
+#: Relative-speed window: +- this many samples.
+SPEED_WINDOW = 2
+#: A sample farther than this many median steps from both neighbours is wild.
+SPIKE_FACTOR = 8.0
+#: Finest fit level :func:`stroke_level` chooses: spans of 1/1024 of the stroke
+#: are far below the finest analysis scale (1/64), and the cost stays flat in N.
+SEGMENT_MAX_LEVEL = 10
+
+
+@dataclass(frozen=True, eq=False)
+class Segmentation:
+    """Feature points proposed on a curve, with what the thesis's rule computed.
+
+    Attributes
+    ----------
+    method : str
+        ``"thesis"`` or ``"multiscale"``.
+    curve : BSplineCurve
+        The (filtered) curve that was segmented; ``params`` lie in its domain.
+    params : ndarray, shape (k,)
+        Interior parameters of the points, increasing; the two ends excluded.
+    points : ndarray, shape (k, 2)
+        ``curve(params)``.
+    threshold : float
+        The threshold applied: the thesis's ``tr`` on the normalised distance
+        graph, or, for ``"multiscale"``, the turning excess as a fraction of a
+        half turn (default ``CORNER_TURN / 180``).
+    baseline_level : int
+        The thesis's baseline level :math:`j^*`.
+    curvature_changes : int
+        Curvature sign changes :math:`c` of ``curve``.
+    graph_params, graph : ndarray
+        The normalised distance graph :math:`D(t_k)` between the curve and its
+        baseline (thesis figure 4.11).
+    graph_threshold : float
+        The thesis threshold on that graph (``threshold`` for the thesis method).
+    strength : ndarray or None
+        Multiscale only: the turning excess at ``graph_params``, the maximum
+        over the scales, as a fraction of a half turn.
+    info : dict
+        How the curve was obtained (fit and filter levels, dropped samples).
+    """
+
+    method: str
+    curve: BSplineCurve
+    params: np.ndarray
+    points: np.ndarray
+    threshold: float
+    baseline_level: int
+    curvature_changes: int
+    graph_params: np.ndarray
+    graph: np.ndarray
+    graph_threshold: float
+    strength: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """The JSON form printed by ``sketchwb segment --json``."""
+        return {
+            "method": self.method,
+            "params": [float(p) for p in self.params],
+            "points": [[float(x) for x in p] for p in self.points],
+            "threshold": float(self.threshold),
+            "baseline_level": int(self.baseline_level),
+            "curvature_changes": int(self.curvature_changes),
+        }
+
+    def edited(self, add: Sequence[float] = (), remove: Sequence[float] = (), tol: float = 0.01) -> "Segmentation":
+        """The user's corrections: a new result with points removed and added.
+
+        Each value of ``remove`` removes the proposed point nearest to it
+        (within ``tol`` times the parameter range, else :class:`CurveError`);
+        each value of ``add`` adds a point there (strictly inside the domain).
+        """
+        a, b = self.curve.domain
+        params = [float(p) for p in self.params]
+        for r in _as_params(remove, "remove"):
+            if not params:
+                raise CurveError(f"no proposed point to remove near t = {r:g}")
+            i = int(np.argmin(np.abs(np.array(params) - r)))
+            if abs(params[i] - r) > tol * (b - a):
+                raise CurveError(f"no proposed point near t = {r:g} (nearest is {params[i]:g})")
+            params.pop(i)
+        for p in _as_params(add, "add"):
+            if not (a < p < b):
+                raise CurveError(f"an added point must lie strictly inside ({a:g}, {b:g}), got {p:g}")
+            params.append(p)
+        u = np.unique(np.array(params, dtype=float))
+        return replace(self, params=u, points=self.curve(u) if u.size else np.zeros((0, self.curve.dim)))
+
+
+def _as_params(values: Any, what: str) -> list[float]:
+    try:
+        arr = np.atleast_1d(np.array(values, dtype=float))
+    except (TypeError, ValueError):
+        raise CurveError(f"{what} takes a list of parameters, got {values!r}") from None
+    if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+        raise CurveError(f"{what} takes a flat list of finite parameters, got {values!r}")
+    return arr.tolist()
+
+
+# ----------------------------------------------------------------- sampling
+def _check_curve(curve: BSplineCurve) -> None:
+    if not isinstance(curve, BSplineCurve):
+        raise CurveError(f"segmentation takes a BSplineCurve, got {type(curve).__name__}")
+    if curve.dim != 2:
+        raise CurveError(f"segmentation works on plane curves; this curve has {curve.dim} coordinates")
+
+
+def _grid(curve: BSplineCurve, n: int = GRAPH_SAMPLES) -> np.ndarray:
+    a, b = curve.domain
+    return np.linspace(a, b, n)
+
+
+def _length(X: np.ndarray) -> np.ndarray:
+    return np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+
+
+def curvature_sign_changes(curve: BSplineCurve, n: int = GRAPH_SAMPLES, length: float | None = None) -> int:
+    """Number of sign changes of the curvature along ``curve`` (thesis 4.6).
+
+    :math:`K = (x'y'' - y'x'') / |C'|^3` at ``n`` equally spaced parameters;
+    samples with :math:`|K|\\,\\ell <` :data:`CURVATURE_ZERO` (:math:`\\ell` the
+    curve's length, or ``length`` if given) have no sign and are skipped.
+    """
+    u = _grid(curve, n)
+    d1, d2 = curve(u, 1), curve(u, 2)
+    speed = np.linalg.norm(d1, axis=1)
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    ell = float(_length(curve(u))[-1]) if length is None else float(length)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(speed > 0, cross / speed**3, 0.0)
+    sgn = np.sign(k[np.abs(k) * ell >= CURVATURE_ZERO])
+    return int(np.count_nonzero(sgn[1:] != sgn[:-1]))
+
+
+def baseline_level(mr: Multiresolution, changes: int | None = None) -> tuple[int, list[int]]:
+    """The thesis's baseline level :math:`j^*` and the counts :math:`c_j` (see the module doc).
+
+    Returns ``(j_star, counts)`` with ``counts[j]`` for ``j = 0 .. n - 1``; a
+    curve on level 0 is its own baseline (``(0, [])``).
+    """
+    n = mr.finest
+    if n == 0:
+        return 0, []
+    top = mr.curve(n)
+    ell = float(_length(top(_grid(top)))[-1])
+    c = curvature_sign_changes(top, length=ell) if changes is None else int(changes)
+    # the dead band uses the finest curve's length for every level (they differ little)
+    # and 32 samples a span on the coarse levels (a span's C' x C'' is one cubic)
+    counts = [
+        curvature_sign_changes(mr.curve(j, "C0"), min(GRAPH_SAMPLES, 32 * 2**j + 1), length=ell)
+        for j in range(n)
+    ]
+    below = [cj for cj in counts if cj <= c]
+    target = max(below) if below else min(counts)
+    return counts.index(target), counts
+
+
+def thesis_threshold(graph: np.ndarray, changes: int) -> float:
+    """:math:`tr = (1 - d_m) / \\max(c, 1)`, :math:`d_m` the smallest local maximum
+    of the normalised graph (module doc); 1.0 when the graph has no maximum."""
+    peaks = _local_maxima(graph)
+    if peaks.size == 0:
+        return 1.0
+    d_m = float(graph[peaks].min())
+    return (1.0 - d_m) / max(int(changes), 1)
+
+
+def _local_maxima(y: np.ndarray) -> np.ndarray:
+    """Interior indices where ``y`` rises strictly and does not rise next
+    (the first sample of a plateau)."""
+    if y.size < 3:
+        return np.zeros(0, dtype=int)
+    d = np.diff(y)
+    idx = np.nonzero((d[:-1] > 0) & (d[1:] <= 0))[0] + 1
+    flat = idx[y[idx + 1] == y[idx]]
+    if flat.size == 0:
+        return idx
+    drop = []
+    for i in flat:  # a plateau that rises again is not a maximum
+        j = i
+        while j + 1 < y.size and y[j + 1] == y[i]:
+            j += 1
+        if j + 1 < y.size and y[j + 1] > y[i]:
+            drop.append(i)
+    return np.setdiff1d(idx, np.array(drop, dtype=int))
+
+
+def _nms(pos: np.ndarray, score: np.ndarray, idx: Sequence[int], radius: float, taken: Sequence[float] = ()) -> list[int]:
+    """Indices ``idx`` by decreasing score, each kept if farther than ``radius``
+    (in ``pos``) from every kept one and from ``taken``."""
+    kept: list[int] = []
+    used = [float(t) for t in taken]
+    for i in sorted(idx, key=lambda k: -score[k]):
+        if all(abs(pos[i] - t) > radius for t in used):
+            kept.append(int(i))
+            used.append(float(pos[i]))
+    return sorted(kept)
+
+
+# ------------------------------------------------------------ thesis graph
+def _distance_graph(C: BSplineCurve, mr: Multiresolution, j_star: int, u: np.ndarray) -> np.ndarray:
+    X = C(u)
+    if mr.finest == 0:
+        return np.zeros(u.size)
+    d = np.linalg.norm(X - mr.curve(j_star, "C0")(u), axis=1)
+    extent = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
+    top = float(d.max())
+    if top <= DISTANCE_FLOOR * max(extent, 1e-300):
+        return np.zeros(u.size)
+    return d / top
+
+
+# --------------------------------------------------------- multiscale rule
+def _chord_angles(s: np.ndarray, X: np.ndarray, w: float, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signed angle between the chords back and forward by ``w`` (clipped to
+    ``[lo, hi]``), its turn direction (sign), and the window length used."""
+    a = np.maximum(s - w, lo)
+    b = np.minimum(s + w, hi)
+    A = np.c_[np.interp(a, s, X[:, 0]), np.interp(a, s, X[:, 1])]
+    B = np.c_[np.interp(b, s, X[:, 0]), np.interp(b, s, X[:, 1])]
+    v1, v2 = X - A, B - X
+    cross = v1[:, 0] * v2[:, 1] - v1[:, 1] * v2[:, 0]
+    dot = np.einsum("ij,ij->i", v1, v2)
+    return np.arctan2(cross, dot), b - a
+
+
+def _turning_excess(s, X, h, ratio, lo, hi) -> np.ndarray:
+    """:math:`E_h` of the module doc, in radians."""
+    ah, lh = _chord_angles(s, X, h, lo, hi)
+    aH, lH = _chord_angles(s, X, ratio * h, lo, hi)
+    same = np.maximum(0.0, np.sign(ah) * aH)
+    scale = np.divide(lh, lH, out=np.zeros_like(lh), where=lH > 0)
+    return np.maximum(0.0, np.abs(ah) - scale * same)
+
+
+def _multiscale(
+    C: BSplineCurve, u: np.ndarray, turn_deg: float, speed: tuple[np.ndarray, np.ndarray] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Accepted grid indices and the strength (max over scales, radians)."""
+    X = C(u)
+    s = _length(X)
+    ell = float(s[-1])
+    if ell <= 0:
+        return np.zeros(0, dtype=int), np.zeros(u.size)
+    hi_turn = math.radians(turn_deg)
+    lo_turn = SLOW_TURN_FACTOR * hi_turn
+    rho = None
+    if speed is not None:
+        rho = np.interp(u, speed[0], speed[1])
+    inner = (s > END_FRACTION * ell) & (s < (1.0 - END_FRACTION) * ell)
+    accepted: list[int] = []
+    strength = np.zeros(u.size)
+    for lev in sorted(SCALE_LEVELS, reverse=True):  # fine to coarse
+        h = ell * 2.0**-lev
+        bounds = np.r_[0.0, np.sort(s[accepted]), ell]
+        k = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, bounds.size - 2)
+        E = _turning_excess(s, X, h, COARSE_RATIO, bounds[k], bounds[k + 1])
+        strength = np.maximum(strength, E)
+        cand = [i for i in _local_maxima(np.r_[0.0, E[1:-1], 0.0]) if inner[i] and E[i] >= lo_turn]
+        ok = []
+        for i in cand:
+            if E[i] >= hi_turn:
+                ok.append(i)
+            elif rho is not None:
+                near = np.abs(s - s[i]) <= h
+                r = rho[near]
+                r = r[np.isfinite(r)]
+                if r.size and float(r.min()) < SLOW_SPEED:
+                    ok.append(i)
+        accepted += _nms(s, E, ok, NMS_RADIUS * h, taken=s[accepted])
+    return np.array(sorted(accepted), dtype=int), strength
+
+
+# ------------------------------------------------------------------- API
+def segment(
+    curve: BSplineCurve,
+    method: str = DEFAULT_METHOD,
+    threshold: float | None = None,
+    speed: tuple[np.ndarray, np.ndarray] | None = None,
+    info: dict | None = None,
+) -> Segmentation:
+    """Propose feature points on a (filtered) plane curve (thesis 4.6).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        The curve, usually :func:`core.smoothing.tremor_filter`'s output.  One
+        that is not cubic on uniform knots is first refitted
+        (:func:`core.smoothing.to_uniform_level`) for the level analysis.
+    method : {"multiscale", "thesis"}
+        See the module doc.
+    threshold : float, optional
+        Overrides the method's threshold: the thesis's ``tr`` on the
+        normalised graph, or the multiscale turning excess as a fraction of a
+        half turn (0.222 = 40 degrees by default).
+    speed : (params, relative speed), optional
+        Pen speed relative to its median at curve parameters (from
+        :func:`relative_speed`), for the multiscale speed cue.
+
+    Returns
+    -------
+    Segmentation
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from core.fitting import fit_stroke
+    >>> xy = np.r_[np.c_[np.linspace(0, 1, 50), np.zeros(50)], np.c_[np.ones(50), np.linspace(0, 1, 50)][1:]]
+    >>> seg = segment(fit_stroke(xy, level=5).curve)
+    >>> np.round(seg.params, 2).tolist()
+    [0.5]
+    """
+    _check_curve(curve)
+    name = str(method).strip().lower()
+    if name not in METHODS:
+        raise CurveError(f"unknown segmentation method {method!r}; choose one of {', '.join(METHODS)}")
+    if threshold is not None:
+        try:
+            thr = float(threshold)
+        except (TypeError, ValueError):
+            raise CurveError(f"threshold must be a number, got {threshold!r}") from None
+        if not (math.isfinite(thr) and thr >= 0):
+            raise CurveError(f"threshold must be a finite number >= 0, got {threshold!r}")
+    fine, _ = to_uniform_level(curve.require_polynomial("segmentation"))
+    mr = Multiresolution.from_curve(fine)
+    u = _grid(fine)
+    c = curvature_sign_changes(fine)
+    j_star, _ = baseline_level(mr, c)
+    graph = _distance_graph(fine, mr, j_star, u)
+    tr = thesis_threshold(graph, c)
+    strength = None
+    if name == "thesis":
+        applied = tr if threshold is None else thr
+        tr_graph = applied
+        peaks = [i for i in _local_maxima(graph) if graph[i] >= applied]
+        a, b = fine.domain
+        idx = _nms(u, graph, peaks, MERGE_RADIUS * (b - a))
+    else:
+        applied = CORNER_TURN / 180.0 if threshold is None else thr
+        tr_graph = tr
+        idx, E = _multiscale(fine, u, 180.0 * applied, speed)
+        strength = E / math.pi
+    params = u[np.asarray(idx, dtype=int)]
+    pts = curve(params) if params.size else np.zeros((0, 2))
+    return Segmentation(
+        method=name,
+        curve=curve,
+        params=params,
+        points=pts,
+        threshold=float(applied),
+        baseline_level=int(j_star),
+        curvature_changes=int(c),
+        graph_params=u,
+        graph=graph,
+        graph_threshold=float(tr_graph),
+        strength=strength,
+        info=dict(info or {}),
+    )
+
+
+# --------------------------------------------------------------- strokes
+def drop_spikes(points: np.ndarray) -> np.ndarray:
+    """Mask of the samples to keep: False at single wild samples.
+
+    Sample ``k`` (not an end) is wild when it lies more than
+    :data:`SPIKE_FACTOR` median steps from both neighbours and more than
+    :data:`SPIKE_FACTOR` times farther from them than they are from each
+    other (a jump out and straight back).  A pen reversal (a cusp) is not
+    wild: its steps are ordinary.
+    """
+    X = np.asarray(points, dtype=float)
+    keep = np.ones(X.shape[0], dtype=bool)
+    if X.shape[0] < 5:
+        return keep
+    step = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    med = float(np.median(step))
+    if med <= 0:
+        return keep
+    back, fwd = step[:-1], step[1:]
+    skip = np.linalg.norm(X[2:] - X[:-2], axis=1)
+    near = np.minimum(back, fwd)
+    wild = (near > SPIKE_FACTOR * med) & (near > SPIKE_FACTOR * skip)
+    keep[1:-1] = ~wild
+    return keep
+
+
+def relative_speed(points: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pen speed over +- :data:`SPEED_WINDOW` samples divided by its median,
+    at the chord-length parameters of ``points``; NaN where time stands still."""
+    X = np.asarray(points, dtype=float)
+    T = np.asarray(times, dtype=float)
+    s = _length(X)
+    n = s.size
+    i = np.arange(n)
+    a = np.clip(i - SPEED_WINDOW, 0, n - 1)
+    b = np.clip(i + SPEED_WINDOW, 0, n - 1)
+    dt = T[b] - T[a]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where(dt > 0, (s[b] - s[a]) / dt, np.nan)
+    med = np.nanmedian(v) if np.any(np.isfinite(v)) else np.nan
+    if not (np.isfinite(med) and med > 0):
+        return s / max(s[-1], 1e-300), np.full(n, np.nan)
+    return s / s[-1], v / med
+
+
+def stroke_level(points: np.ndarray) -> int:
+    """Fit level for segmentation: about two samples a span, but no span
+    shorter than the largest gap between samples (else the fit rings where
+    the pen moved fast): :math:`\\min(\\lfloor\\log_2(N/2)\\rfloor,
+    \\lfloor\\log_2(1/\\max_k \\Delta u_k)\\rfloor)`, at most
+    :data:`SEGMENT_MAX_LEVEL`."""
+    N = points.shape[0]
+    gap = float(np.max(np.diff(chord_parameters(points))))
+    j = min(math.floor(math.log2(max(N / 2.0, 1.0))), math.floor(math.log2(1.0 / gap)))
+    return int(min(max(j, 0), SEGMENT_MAX_LEVEL, DEFAULT_MAX_LEVEL))
+
+
+def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int, int]:
+    try:
+        X = np.array(points, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise CurveError(f"points must be numbers: {err}") from None
+    if X.ndim != 2 or X.shape[1] != 2:
+        raise CurveError(f"segmentation takes plane points, shape (N, 2); got {X.shape}")
+    if not np.all(np.isfinite(X)):
+        bad = int(np.argmax(~np.all(np.isfinite(X), axis=1)))
+        raise CurveError(f"point {bad} is not finite (NaN or infinity): {X[bad].tolist()}")
+    T = None
+    if times is not None:
+        T = np.array(times, dtype=float).ravel()
+        if T.shape[0] != X.shape[0]:
+            raise CurveError(f"times must have one value per point ({X.shape[0]}), got {T.shape[0]}")
+        if not np.all(np.isfinite(T)) or np.any(np.diff(T) < 0):
+            T = None  # unusable: the speed cue is left out
+    if X.shape[0] == 0:
+        raise CurveError("no points given")
+    # the same repeat rule as core.fitting.clean_points, keeping the times aligned
+    extent = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
+    step = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    keep = np.r_[True, step > DUPLICATE_REL_TOL * extent]
+    dup = int(X.shape[0] - keep.sum())
+    X = X[keep]
+    T = T[keep] if T is not None else None
+    spikes = drop_spikes(X)
+    nspk = int(X.shape[0] - spikes.sum())
+    X = X[spikes]
+    T = T[spikes] if T is not None else None
+    if nspk:  # removing a spike can leave a repeat behind
+        step = np.linalg.norm(np.diff(X, axis=0), axis=1)
+        keep = np.r_[True, step > DUPLICATE_REL_TOL * extent]
+        dup += int(X.shape[0] - keep.sum())
+        X = X[keep]
+        T = T[keep] if T is not None else None
+    return X, T, dup, nspk
+
+
+def segment_stroke(
+    points: Any,
+    times: Any = None,
+    method: str = DEFAULT_METHOD,
+    threshold: float | None = None,
+    level: int | None = None,
+    filter_strength: float | None = None,
+) -> Segmentation:
+    """Fit, filter and segment pen samples (thesis 4.5-4.6).
+
+    The samples lose their consecutive repeats and single wild samples
+    (:func:`drop_spikes`), are fitted on level ``level`` (default
+    :func:`stroke_level`) by :func:`core.fitting.fit_stroke`, filtered by
+    :func:`core.smoothing.tremor_filter` (``filter_strength`` levels, default
+    its discrepancy rule) and segmented by :func:`segment`.  Pen times, if
+    given (one per point), feed the multiscale speed cue; times that are not
+    finite or go backwards are left out (``info["speed_cue"]`` is then False).
+    """
+    X, T, dup, nspk = _clean(points, times)
+    if X.shape[0] < 4:
+        raise CurveError(f"a stroke needs at least 4 distinct points, got {X.shape[0]}")
+    j = stroke_level(X) if level is None else level
+    fit = fit_stroke(X, level=j)
+    curve, L = tremor_filter(fit, filter_strength)
+    speed = relative_speed(X, T) if T is not None else None
+    info = {
+        "points": int(X.shape[0]),
+        "dropped_duplicates": dup,
+        "dropped_spikes": nspk,
+        "fit_level": int(fit.level),
+        "filter_level": float(L),
+        "speed_cue": speed is not None,
+    }
+    return segment(curve, method, threshold, speed=speed, info=info)
