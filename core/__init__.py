@@ -7,7 +7,11 @@ fitting     least-squares stroke fitting onto a multiresolution level
 filterbank  the endpoint-interpolating cubic B-spline wavelet filter bank
 multires    every level, fractional levels, C0/C1/C2 end constraints, sweep edits
 smoothing   smoothing of any curve, the tremor filter
-deviation   distances between curves
+slider      display points at any real level, for interactive sliders
+segmentation feature points (thesis 4.6 and a multiscale default)
+splitting   exact splitting at feature points, per-segment smoothing with C0/C1 joins
+knot_insertion, tiller, knot_removal  knot insertion, Tiller's removal, tolerance-driven reduction
+deviation, curve_distance  sampled and refined distances between curves
 points_io   reading points, strokes and curves
 """
 
