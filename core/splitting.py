@@ -67,6 +67,7 @@ import numpy as np
 from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, uniform_knots
 from .deviation import parametric_deviation
+from .knot_insertion import from_homogeneous, homogeneous, insert_knot
 from .multires import CONTINUITY_ORDER, Multiresolution, constrain_ends, parse_continuity
 from .smoothing import to_uniform_level
 
@@ -85,58 +86,6 @@ __all__ = [
 JOIN_TOL = 1e-9
 #: Split parameters closer than this fraction of the range are refused.
 MIN_SEPARATION = 1e-9
-
-
-def _homogeneous(curve: BSplineCurve) -> np.ndarray:
-    if curve.weights is None:
-        return np.array(curve.poles, dtype=float)
-    w = curve.weights[:, None]
-    return np.hstack([curve.poles * w, w])
-
-
-def _from_homogeneous(degree: int, knots: np.ndarray, Pw: np.ndarray, rational: bool) -> BSplineCurve:
-    if not rational:
-        return BSplineCurve.construct_fast(degree, knots, Pw)
-    w = Pw[:, -1]
-    return BSplineCurve.construct_fast(degree, knots, Pw[:, :-1] / w[:, None], w)
-
-
-def _insert(t: np.ndarray, Pw: np.ndarray, p: int, u: float, r: int) -> tuple[np.ndarray, np.ndarray]:
-    """Insert ``u`` ``r`` times (The NURBS Book A5.1) into knots ``t`` and
-    (homogeneous) poles ``Pw``; ``u`` strictly inside the domain."""
-    s = int(np.count_nonzero(t == u))
-    if r <= 0:
-        return t, Pw
-    if r + s > p:
-        raise CurveError(f"cannot raise the multiplicity of knot {u:g} from {s} above the degree {p}")
-    k = int(np.searchsorted(t, u, side="right") - 1)  # t[k] <= u < t[k+1]
-    n = Pw.shape[0] - 1
-    Q = np.empty((n + r + 1, Pw.shape[1]))
-    Q[: k - p + 1] = Pw[: k - p + 1]
-    Q[k - s + r :] = Pw[k - s :]
-    R = Pw[k - p : k - s + 1].copy()
-    L = k - p
-    for j in range(1, r + 1):
-        L = k - p + j
-        i = np.arange(p - j - s + 1)
-        alpha = (u - t[L + i]) / (t[i + k + 1] - t[L + i])
-        R[: p - j - s + 1] = alpha[:, None] * R[1 : p - j - s + 2] + (1.0 - alpha[:, None]) * R[: p - j - s + 1]
-        Q[L] = R[0]
-        Q[k + r - j - s] = R[p - j - s]
-    for i in range(L + 1, k - s):
-        Q[i] = R[i - L]
-    tq = np.concatenate([t[: k + 1], np.full(r, u), t[k + 1 :]])
-    return tq, Q
-
-
-def insert_knot(curve: BSplineCurve, u: float, times: int = 1) -> BSplineCurve:
-    """The same curve with the knot ``u`` inserted ``times`` times (exact)."""
-    a, b = curve.domain
-    u = float(u)
-    if not (a < u < b):
-        raise CurveError(f"a knot to insert must lie strictly inside ({a:g}, {b:g}), got {u:g}")
-    t, Pw = _insert(np.array(curve.knots), _homogeneous(curve), curve.degree, u, int(times))
-    return _from_homogeneous(curve.degree, t, Pw, curve.weights is not None)
 
 
 def _check_params(curve: BSplineCurve, params: Any) -> np.ndarray:
@@ -189,11 +138,11 @@ def split_curve(curve: BSplineCurve, params: Sequence[float]) -> list[BSplineCur
         raise CurveError(f"split_curve takes a BSplineCurve, got {type(curve).__name__}")
     u = _check_params(curve, params)
     p = curve.degree
-    t = np.array(curve.knots)
-    Pw = _homogeneous(curve)
+    work = curve
     for x in u:
-        s = int(np.count_nonzero(t == x))
-        t, Pw = _insert(t, Pw, p, float(x), p - s)
+        work = insert_knot(work, float(x), p - int(np.count_nonzero(work.knots == x)))
+    t = np.array(work.knots)
+    Pw = homogeneous(work)
     rational = curve.weights is not None
     # now each split value x appears exactly p times, from index f on; the
     # pole Pw[f - 1] is the curve point at x
@@ -203,10 +152,10 @@ def split_curve(curve: BSplineCurve, params: Sequence[float]) -> list[BSplineCur
     lo_next = p + 1  # first interior knot of the current segment
     for x, f in zip(u, firsts):
         knots = np.r_[lo_knots, t[lo_next:f], np.full(p + 1, x)]
-        out.append(_from_homogeneous(p, knots, Pw[lo_pole:f], rational))
+        out.append(from_homogeneous(p, knots, Pw[lo_pole:f], rational))
         lo_knots, lo_pole, lo_next = np.full(p + 1, x), f - 1, f + p
     knots = np.r_[lo_knots, t[lo_next:]]
-    out.append(_from_homogeneous(p, knots, Pw[lo_pole:], rational))
+    out.append(from_homogeneous(p, knots, Pw[lo_pole:], rational))
     return out
 
 

@@ -102,7 +102,7 @@ def test_insert_knot_is_exact_and_raises_the_multiplicity():
     assert np.count_nonzero(c2.knots == x) == 2 and c2.n_poles == c.n_poles + 2
     u = np.linspace(*c.domain, 401)
     assert np.abs(oracle_eval(c2, u) - oracle_eval(c, u)).max() < 1e-10
-    with pytest.raises(CurveError, match="above the degree"):
+    with pytest.raises(CurveError, match="multiplicity 4 > degree 3"):
         insert_knot(c2, x, 2)
     with pytest.raises(CurveError, match="strictly inside"):
         insert_knot(c, c.domain[1])
