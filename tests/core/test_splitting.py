@@ -104,7 +104,7 @@ def test_insert_knot_is_exact_and_raises_the_multiplicity():
     assert np.abs(oracle_eval(c2, u) - oracle_eval(c, u)).max() < 1e-10
     with pytest.raises(CurveError, match="multiplicity 4 > degree 3"):
         insert_knot(c2, x, 2)
-    with pytest.raises(CurveError, match="strictly inside"):
+    with pytest.raises(CurveError, match="inside the domain"):
         insert_knot(c, c.domain[1])
 
 
