@@ -1,0 +1,582 @@
+"""Optimal knots: the public API (thesis 2.2-2.5).
+
+* :func:`optimal_knots` - functions ``f`` on ``[a, b]``: the Kioustelidis-
+  Spyropoulos system by Newton (``"ks"``), Hamideh's iteration
+  (``"hamideh"``), or the thesis's inflection rule for functions that are not
+  convex (``"nonconvex"``); ``"auto"`` picks ``"ks"`` for strictly convex or
+  concave ``f`` and ``"nonconvex"`` otherwise.  See :mod:`core.l1_linear`.
+* :func:`curve_knots` - plane (or space) curves ``C(t) = (f(t), g(t)[, h(t)])``
+  by nonlinear least squares on the jumps of every coordinate (2.4.1).
+* :func:`optimal_cubic` - a cubic B-spline curve: optimal knots for ``C''``
+  (a linear spline), then double integration with the end points kept (2.5).
+
+Plane curves (2.4)
+------------------
+For each coordinate the jumps :math:`\\Phi_i(u, f)` of (2.2.4) are formed with
+the same knots; :math:`2(n-1)` equations in :math:`n-1` unknowns have in
+general no common root, so the thesis minimises
+
+.. math::
+
+    \\min_u \\sum_{i=1}^{n-1} \\Phi_i(u, f)^2 + \\Phi_i(u, g)^2      \\qquad (2.4.1)
+
+(its :math:`\\varphi_i, \\psi_i`, defined "as in (2.2.5)").  ``Phi`` is linear in
+the function, so a rotation ``R`` of the curve rotates every pair
+:math:`(\\Phi_i(u,f), \\Phi_i(u,g))`: the objective and hence the knots are
+invariant under rotations and translations.  The knots are kept ordered by
+writing them as cumulative sums of a softmax of free parameters; the
+Jacobian is exact (tridiagonal per coordinate, from ``f'``).  The values at
+the knots are the means of the two neighbouring lines (``l_1(a)``,
+``l_n(b)`` at the ends), which also commutes with rotations.  The reported
+error is :math:`\\int_a^b \\|C(t) - S(t)\\|_2 dt` (rotation invariant).
+
+Cubic B-splines (2.5)
+---------------------
+``C''`` of a cubic is a continuous linear spline; its optimal approximation
+``S''`` on ``N`` new interior knots is integrated twice,
+:math:`S(t) = C(a) + K (t - a) + \\int_a^t\\int_a^s S''`, with ``K`` chosen so
+that :math:`S(b) = C(b)`.  ``S`` is a C2 cubic spline on the new knots (a
+:class:`BSplineCurve`).  With :math:`e = C - S`, :math:`e(a) = e(b) = 0` and
+Green's function ``G`` of :math:`e''` on ``[a, b]``,
+:math:`\\int_a^b |G(x, t)| dx = (t - a)(b - t)/2 \\le (b - a)^2 / 8`, so
+
+.. math::
+
+    \\|C - S\\|_{L_1} \\le \\frac{(b - a)^2}{8} \\|C'' - S''\\|_{L_1}   \\qquad (2.5.1)
+
+The thesis states (2.5.1) with the constant :math:`(b - a)^2 / 2`; it holds,
+but :math:`1/8` is the sharp value (reached in the limit of a point load at
+the midpoint).
+
+References
+----------
+L. Chieppa, thesis (Bari 2009), sections 2.2-2.5 and chapter 3.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any, Callable, Optional, Sequence, Union
+
+import numpy as np
+from scipy.interpolate import BSpline
+from scipy.optimize import least_squares
+
+from .bspline import BSplineCurve, CurveError, clamped_knots
+from .l1_error import _adaptive_abs_integral, best_values, l1_error, quarter_lines
+from .l1_linear import (
+    XTOL,
+    LinearSplineFit,
+    _jump_jacobian,
+    asymptotic_l1_error,
+    convexity,
+    hamideh_knots,
+    ks_knots,
+    nonconvex_knots,
+    start_knots,
+)
+from .real_function import Function, check_interval
+
+__all__ = [
+    "METHODS",
+    "optimal_knots",
+    "curve_knots",
+    "curve_l1_error",
+    "optimal_cubic",
+    "CubicFit",
+    "integrate_twice",
+    "remove_knot_optimal",
+    "LinearSplineFit",
+    "asymptotic_l1_error",
+    "best_values",
+    "l1_error",
+]
+
+Func = Callable[[np.ndarray], np.ndarray]
+METHODS = ("auto", "ks", "hamideh", "nonconvex")
+
+
+def optimal_knots(
+    f: Func,
+    a: float,
+    b: float,
+    n_interior: Optional[int] = None,
+    method: str = "auto",
+    knots: Optional[Sequence[float]] = None,
+    df: Optional[Func] = None,
+    d2f: Optional[Func] = None,
+    xtol: Optional[float] = None,
+    max_iter: Optional[int] = None,
+) -> LinearSplineFit:
+    """The L1-best continuous linear spline of ``f`` on ``[a, b]`` with free knots.
+
+    Parameters
+    ----------
+    f : callable
+        The function (vectorised or not).
+    a, b : float
+        The interval, ``a < b``.
+    n_interior : int
+        ``N >= 1`` interior knots (``n = N + 1`` pieces); may be omitted when
+        ``knots`` is given.
+    method : {"auto", "ks", "hamideh", "nonconvex"}
+        ``"ks"``: Newton on the Kioustelidis-Spyropoulos system (2.2.4);
+        ``"hamideh"``: Hamideh's constructive iteration (2.2.6); both need a
+        strictly convex or concave ``f``.  ``"nonconvex"``: the inflection
+        rule (2.3).  ``"auto"``: ``"ks"`` when ``f`` is strictly convex or
+        concave, else ``"nonconvex"``.
+    knots : sequence of float, optional
+        Interior start knots; default uniform.
+    df, d2f : callable, optional
+        ``f'`` and ``f''`` (default: finite differences).
+    xtol : float, optional
+        Stop when no knot moves more than ``xtol * (b - a)`` (default 1e-12).
+    max_iter : int, optional
+        Iteration limit (defaults in :data:`core.l1_linear.MAX_ITER`).
+
+    Returns
+    -------
+    LinearSplineFit
+        Knots (ends included), values at the knots, the L1 error, the
+        iterations, a convergence flag and the history.  A run that does not
+        converge warns (``RuntimeWarning``) and returns the best result.
+
+    Raises
+    ------
+    CurveError
+        ``a >= b``, ``N < 1``, bad start knots, ``f`` not finite on
+        ``[a, b]``, an unknown method, or a non-convex ``f`` with ``"ks"`` /
+        ``"hamideh"``.
+
+    Examples
+    --------
+    >>> r = optimal_knots(lambda x: x**3 + x**2, 0.0, 1.0, 2)
+    >>> r.method, [round(float(k), 6) for k in r.knots]
+    ('ks', [0.0, 0.383139, 0.706924, 1.0])
+    """
+    if method not in METHODS:
+        raise CurveError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    F = Function(f, a, b, df=df, d2f=d2f)
+    if method == "auto":
+        sign, _ = convexity(F, F.a, F.b)
+        method = "ks" if sign != 0 else "nonconvex"
+    kw: dict[str, Any] = {"xtol": XTOL if xtol is None else xtol, "max_iter": max_iter}
+    if method == "ks":
+        return ks_knots(F, F.a, F.b, n_interior, knots, df=df, **kw)
+    if method == "hamideh":
+        return hamideh_knots(F, F.a, F.b, n_interior, knots, **kw)
+    return nonconvex_knots(F, F.a, F.b, n_interior, knots, d2f=d2f, df=df, **kw)
+
+
+# ------------------------------------------------------------- plane curves
+def _components(funcs: Union[Func, Sequence[Func]], a: float, b: float) -> list[Func]:
+    if callable(funcs):
+        probe = np.asarray(funcs(np.linspace(a, b, 5)), dtype=float)
+        if probe.ndim != 2 or probe.shape[0] != 5:
+            raise CurveError(
+                "a curve given as one callable must return an array of shape (m, d) for m parameters"
+            )
+        return [(lambda t, k=k: np.asarray(funcs(t), dtype=float)[..., k]) for k in range(probe.shape[1])]
+    comps = list(funcs)
+    if not comps or not all(callable(c) for c in comps):
+        raise CurveError("a curve needs a list of coordinate functions (callables)")
+    return comps
+
+
+def _curve_components(
+    funcs: Union[Func, Sequence[Func]], a: float, b: float, derivs: Optional[Sequence[Func]]
+) -> list[Function]:
+    comps = _components(funcs, a, b)
+    if not 1 <= len(comps) <= 3:
+        raise CurveError(f"a curve has 1 to 3 coordinates, got {len(comps)}")
+    if derivs is not None and len(derivs) != len(comps):
+        raise CurveError(f"need one derivative per coordinate: {len(comps)} coordinates, {len(derivs)} derivatives")
+    names = "xyz"
+    return [
+        Function(c, a, b, df=None if derivs is None else derivs[k], name=f"coordinate {names[k]}(t)")
+        for k, c in enumerate(comps)
+    ]
+
+
+class _VectorFunction:
+    """Stacks coordinate :class:`Function` objects into ``t -> (m, d)``."""
+
+    def __init__(self, comps: Sequence[Function]):
+        self.comps = list(comps)
+
+    def __call__(self, t: Any) -> np.ndarray:
+        return np.stack([c(t) for c in self.comps], axis=-1)
+
+
+def curve_l1_error(funcs: Union[Func, Sequence[Func]], knots: Any, values: Any) -> float:
+    """:math:`\\int_a^b \\|C(t) - S(t)\\|_2 dt` for the linear spline ``S`` with the given values.
+
+    Adaptive Gauss-Legendre per piece (the integrand is smooth except where
+    ``C = S``, which the adaptive rule resolves).
+    """
+    u = np.asarray(knots, dtype=float)
+    v = np.asarray(values, dtype=float)
+    comps = funcs.comps if isinstance(funcs, _VectorFunction) else _curve_components(funcs, u[0], u[-1], None)
+    C = _VectorFunction(comps)
+    if v.shape != (u.size, len(comps)):
+        raise CurveError(f"need one point per knot: {u.size} knots, values of shape {v.shape}")
+    h = np.diff(u)
+    slope = np.diff(v, axis=0) / h[:, None]
+    scale = max(c.scale for c in comps)
+
+    def g(x: np.ndarray, k: np.ndarray) -> np.ndarray:
+        s = v[k] + slope[k] * (x - u[k])[:, None]
+        return np.linalg.norm(C(x) - s, axis=1)
+
+    return float(np.sum(_adaptive_abs_integral(g, u[:-1], u[1:], 1e-14 * scale)))
+
+
+def curve_knots(
+    funcs: Union[Func, Sequence[Func]],
+    a: float,
+    b: float,
+    n_interior: Optional[int] = None,
+    knots: Optional[Sequence[float]] = None,
+    derivs: Optional[Sequence[Func]] = None,
+    xtol: float = 1e-15,
+    max_nfev: Optional[int] = None,
+) -> LinearSplineFit:
+    """Optimal knots for a plane or space curve by nonlinear least squares (2.4.1).
+
+    Parameters
+    ----------
+    funcs : sequence of callables, or one callable returning ``(m, d)``
+        The coordinates ``f(t), g(t)[, h(t)]``.
+    a, b : float
+        Parameter interval.
+    n_interior : int
+        ``N >= 1`` interior knots (may be omitted when ``knots`` is given).
+    knots : sequence of float, optional
+        Interior start knots (default uniform).
+    derivs : sequence of callables, optional
+        The coordinates' derivatives (default: finite differences).
+    xtol : float
+        ``ftol``, ``xtol`` and ``gtol`` of :func:`scipy.optimize.least_squares`.
+    max_nfev : int, optional
+        Limit of residual evaluations (default ``200 * N``, at least 2000).
+
+    Returns
+    -------
+    LinearSplineFit
+        ``values`` has shape ``(N + 2, d)``; ``resnorm`` is the minimum of
+        (2.4.1); ``l1_error`` is :math:`\\int \\|C - S\\|_2`; ``iterations`` is
+        the number of residual evaluations.
+
+    Examples
+    --------
+    >>> r = curve_knots([lambda t: t * np.cos(t), lambda t: t * np.sin(t)], 0.0, 2 * np.pi, 8)
+    >>> r.values.shape
+    (10, 2)
+    """
+    a, b = check_interval(a, b)
+    comps = _curve_components(funcs, a, b, derivs)
+    u0 = start_knots(a, b, n_interior, knots)
+    n = u0.size - 1
+    L = b - a
+    # z_k = 1 + log(h_k / h_n): the offset keeps z0 away from 0, where the
+    # initial trust radius of least_squares (|| z0 ||) would vanish
+    z0 = 1.0 + np.log(np.diff(u0)[:-1] / np.diff(u0)[-1])
+
+    def knots_of(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        w = np.concatenate([z - 1.0, [0.0]])
+        p = np.exp(w - w.max())
+        p /= p.sum()
+        P = np.cumsum(p)
+        u = np.concatenate([[a], a + L * P[:-1], [b]])
+        return u, p
+
+    def residual(z: np.ndarray) -> np.ndarray:
+        u, _ = knots_of(z)
+        return np.concatenate([quarter_lines(c, u).jumps for c in comps])
+
+    def jacobian(z: np.ndarray) -> np.ndarray:
+        u, p = knots_of(z)
+        P = np.cumsum(p)[:-1]  # P_j for interior j = 1..n-1
+        # du_j / dz_k = L p_k ([k <= j] - P_j), j, k = 1..n-1
+        K = np.arange(n - 1)
+        dudz = L * p[None, : n - 1] * ((K[None, :] <= K[:, None]).astype(float) - P[:, None])
+        return np.vstack([_banded_times(_jump_jacobian(c, quarter_lines(c, u)), dudz) for c in comps])
+
+    nfev_limit = max(2000, 200 * (n - 1)) if max_nfev is None else int(max_nfev)
+    tol = max(float(xtol), 2.3e-16)
+    if n == 1:  # pragma: no cover - start_knots always gives N >= 1
+        raise CurveError("need at least one interior knot")
+    sol = least_squares(
+        residual, z0, jac=jacobian, method="trf", xtol=tol, ftol=None, gtol=tol,
+        max_nfev=nfev_limit, x_scale="jac",
+    )
+    u, _ = knots_of(sol.x)
+    u = _polish_stationary(comps, u)
+    converged = bool(sol.status > 0)
+    values = np.stack([quarter_lines(c, u).joined_values() for c in comps], axis=-1)
+    vf = _VectorFunction(comps)
+    err = curve_l1_error(vf, u, values)
+    resnorm = float(sum(np.sum(quarter_lines(c, u).jumps ** 2) for c in comps))
+    r0 = float(np.sum(residual(z0) ** 2))
+    if not converged:
+        warnings.warn(
+            f"curve knots: least squares stopped without convergence ({sol.message}); returning the best knots",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return LinearSplineFit(
+        knots=u, values=values, l1_error=err, iterations=int(sol.nfev), converged=converged,
+        method="curve-lsq", history_knots=np.array([u0, u]), history_error=np.array([r0, resnorm]),
+        history_step=np.array([math.nan, float(np.max(np.abs(u - u0)))]), resnorm=resnorm,
+    )
+
+
+def _banded_times(ab: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """``J @ M`` for the tridiagonal ``J`` in scipy's banded form ``ab`` (3, m)."""
+    out = ab[1][:, None] * M
+    out[:-1] += ab[0, 1:][:, None] * M[1:]
+    out[1:] += ab[2, :-1][:, None] * M[:-1]
+    return out
+
+
+def _polish_stationary(comps: Sequence[Function], u: np.ndarray, max_steps: int = 20) -> np.ndarray:
+    """Gauss-Newton steps on the knots that drive the gradient ``J^T r`` of (2.4.1) to zero.
+
+    Near a minimum with a non-zero residual the sum of squares is flat to
+    rounding (a knot error ``d`` changes it by ``~ d^2``), so a trust-region
+    solver stops with knots good to ``~ 1e-8`` only.  The gradient is not flat:
+    steps are kept while they reduce ``||J^T r||``.  This is what makes the
+    knots of a rotated curve agree with the original ones to ``~ 1e-12``.
+    The Jacobians are tridiagonal in the knots, so each step is a sparse
+    (pentadiagonal) solve.
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+
+    def state(uu: np.ndarray):
+        blocks, rs = [], []
+        for c in comps:
+            lines = quarter_lines(c, uu)
+            ab = _jump_jacobian(c, lines)
+            blocks.append(sparse.diags([ab[2, :-1], ab[1], ab[0, 1:]], [-1, 0, 1], format="csr"))
+            rs.append(lines.jumps)
+        J = sparse.vstack(blocks, format="csr")
+        r = np.concatenate(rs)
+        return r, J, J.T @ r
+
+    r, J, g = state(u)
+    gn = float(np.linalg.norm(g))
+    for _ in range(max_steps):
+        if gn == 0:
+            break
+        JtJ = (J.T @ J).tocsc()
+        # directions the jumps do not see (e.g. knots inside straight pieces of
+        # a linear spline) make J^T J singular: a tiny ridge keeps them still
+        ridge = 1e-12 * max(float(JtJ.diagonal().max()), 1e-300)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                step = np.atleast_1d(spsolve(JtJ + ridge * sparse.identity(JtJ.shape[0], format="csc"), -g))
+        except (RuntimeError, ValueError, Warning):
+            break
+        if not np.all(np.isfinite(step)):
+            break
+        du = np.concatenate([[0.0], step, [0.0]])
+        h, dh = np.diff(u), np.diff(du)
+        if np.any(h + dh <= 0.5 * h):
+            break
+        cand = u + du
+        rc, Jc, gc = state(cand)
+        gcn = float(np.linalg.norm(gc))
+        if not gcn < gn:
+            break
+        u, r, J, g, gn = cand, rc, Jc, gc, gcn
+        if float(np.max(np.abs(step))) <= 1e-15 * float(np.max(np.abs(u))):
+            break
+    return u
+
+
+# ----------------------------------------------------------- cubic B-splines
+@dataclass(frozen=True, eq=False)
+class CubicFit:
+    """Result of :func:`optimal_cubic`.
+
+    Attributes
+    ----------
+    curve : BSplineCurve
+        The cubic approximation ``S`` (C2, simple interior knots), with
+        ``S(a) = C(a)`` and ``S(b) = C(b)``.
+    second_derivative : LinearSplineFit
+        The optimal linear spline ``S''`` of ``C''``.
+    l1_error : float
+        :math:`\\int_a^b \\|C - S\\|_2`.
+    bound : float
+        :math:`(b - a)^2 / 8 \\cdot \\|C'' - S''\\|_{L_1}` (2.5.1, sharp constant).
+    """
+
+    curve: BSplineCurve
+    second_derivative: LinearSplineFit
+    l1_error: float
+    bound: float
+
+    @property
+    def knots(self) -> np.ndarray:
+        return self.second_derivative.knots
+
+    def to_dict(self) -> dict:
+        return {
+            "knots": self.knots.tolist(),
+            "l1_error": float(self.l1_error),
+            "bound": float(self.bound),
+            "second_derivative_l1_error": float(self.second_derivative.l1_error),
+            "iterations": int(self.second_derivative.iterations),
+            "converged": bool(self.second_derivative.converged),
+            "curve": self.curve.to_dict(),
+        }
+
+
+def integrate_twice(
+    knots: np.ndarray, second: np.ndarray, start: np.ndarray, end: np.ndarray
+) -> BSplineCurve:
+    """The cubic ``S`` with ``S'' =`` the linear spline (``knots``, ``second``), ``S(a) = start``, ``S(b) = end``.
+
+    ``S(t) = start + K (t - a) + int_a^t int_a^s S''`` with ``K`` from the end
+    condition; poles of the linear part are the Greville abscissae.
+    """
+    u = np.asarray(knots, dtype=float)
+    a, b = u[0], u[-1]
+    t1 = clamped_knots(u, 1)
+    spl = BSpline(np.array(t1), np.array(second, dtype=float), 1, extrapolate=False)
+    s0 = spl.antiderivative(2)  # zero value and slope at a; knots clamped, degree 3
+    t3 = np.array(s0.t)
+    c3 = np.array(s0.c)[: t3.size - 4]  # scipy pads c with zeros to len(t)
+    end0 = np.asarray(s0(b), dtype=float)
+    K = (np.asarray(end) - np.asarray(start) - end0) / (b - a)
+    grev = (t3[1:-3] + t3[2:-2] + t3[3:-1]) / 3.0
+    poles = c3 + np.asarray(start)[None, :] + (grev - a)[:, None] * K[None, :]
+    return BSplineCurve(3, clamped_knots(u, 3), poles)
+
+
+def optimal_cubic(
+    curve: BSplineCurve,
+    n_interior: Optional[int] = None,
+    knots: Optional[Sequence[float]] = None,
+    xtol: float = 1e-15,
+) -> CubicFit:
+    """A cubic B-spline approximation of ``curve`` with ``N`` optimal interior knots (2.5).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        A non-rational cubic (plane or space).
+    n_interior : int
+        ``N >= 1`` new interior knots (may be omitted when ``knots`` is given).
+    knots : sequence of float, optional
+        Interior start knots for ``C''`` (default uniform on the curve's domain).
+
+    Returns
+    -------
+    CubicFit
+
+    Raises
+    ------
+    CurveError
+        For a rational or non-cubic curve, or bad knot counts.
+
+    Examples
+    --------
+    >>> from core.bspline import uniform_knots
+    >>> P = [[0, 0], [1, 2], [2, -1], [3, 3], [4, 0], [5, 1], [6, 0]]
+    >>> fit = optimal_cubic(BSplineCurve(3, uniform_knots(4), P), 2)
+    >>> fit.curve.degree, fit.l1_error <= fit.bound
+    (3, True)
+    """
+    if not isinstance(curve, BSplineCurve):
+        raise CurveError(f"optimal_cubic needs a BSplineCurve, got {type(curve).__name__}")
+    crv = curve.require_polynomial("optimal knots")
+    if crv.degree != 3:
+        raise CurveError(f"optimal knots for B-splines work on cubic curves (2.5); this one has degree {crv.degree}")
+    a, b = crv.domain
+    D2 = crv.derivative(2)
+    D3 = _linear_slopes(D2)
+    d = crv.dim
+    comps = [(lambda t, k=k: D2(t)[..., k]) for k in range(d)]
+    ders = [(lambda t, k=k: D3(t)[..., k]) for k in range(d)]
+    fit = curve_knots(comps, a, b, n_interior, knots, derivs=ders, xtol=xtol)
+    # (2.4.1) minimises the jumps, not the error; C'' of a wild curve can send
+    # it to a worse configuration than the start.  Keep the better of the two.
+    u0 = fit.history_knots[0]
+    cc = _curve_components(comps, a, b, ders)
+    v0 = np.stack([quarter_lines(c, u0).joined_values() for c in cc], axis=-1)
+    e0 = curve_l1_error(_VectorFunction(cc), u0, v0)
+    if e0 < fit.l1_error:
+        fit = dataclasses.replace(
+            fit, knots=u0, values=v0, l1_error=e0,
+            note="the least-squares knots were worse than the start knots; the start is kept",
+        )
+    S = integrate_twice(fit.knots, fit.values, crv(a), crv(b))
+    err = _curve_distance_l1(crv, S)
+    bound = (b - a) ** 2 / 8.0 * fit.l1_error
+    return CubicFit(curve=S, second_derivative=fit, l1_error=err, bound=bound)
+
+
+def _linear_slopes(lin: BSplineCurve) -> Callable[[np.ndarray], np.ndarray]:
+    """The (piecewise constant) derivative of a degree-1 curve, right-continuous."""
+    t, P = lin.knots, lin.poles
+    breaks = t[1:-1]  # Greville abscissae of degree 1: pole i sits at t[i + 1]
+    dt = np.diff(breaks)
+    slopes = np.divide(np.diff(P, axis=0), dt[:, None], out=np.zeros((dt.size, P.shape[1])), where=dt[:, None] > 0)
+
+    def d(x: np.ndarray) -> np.ndarray:
+        i = np.clip(np.searchsorted(breaks, np.asarray(x, dtype=float), side="right") - 1, 0, dt.size - 1)
+        return slopes[i]
+
+    return d
+
+
+def _curve_distance_l1(c1: BSplineCurve, c2: BSplineCurve) -> float:
+    """:math:`\\int \\|C_1(t) - C_2(t)\\|_2 dt` over the common domain, split at all knots."""
+    br = np.unique(np.concatenate([c1.knots, c2.knots]))
+    scale = float(np.max(np.abs(c1.poles))) or 1.0
+
+    def g(x: np.ndarray, k: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(c1(x) - c2(x), axis=1)
+
+    return float(np.sum(_adaptive_abs_integral(g, br[:-1], br[1:], 1e-14 * scale)))
+
+
+def remove_knot_optimal(curve: BSplineCurve, knot: float) -> Optional[BSplineCurve]:
+    """Remove one interior knot of a cubic and re-place the others optimally (thesis 2.6).
+
+    ``C''`` loses the knot; the remaining knots are the start of the
+    plane-curve optimisation (2.4.1) for ``C''``; the result is integrated
+    twice with the end points of ``curve`` kept (2.5).  With no interior
+    knot left, ``S''`` is the quarter-point line of every coordinate.
+
+    Returns
+    -------
+    BSplineCurve or None
+        ``None`` when ``knot`` is not an interior knot of ``curve`` or the
+        curve is not a non-rational cubic with simple interior knots.
+    """
+    if not isinstance(curve, BSplineCurve) or curve.degree != 3 or curve.is_rational:
+        return None
+    crv = curve.require_polynomial("optimal knot removal")
+    a, b = crv.domain
+    inner, counts = np.unique(crv.knots[4:-4], return_counts=True)
+    if inner.size and counts.max() > 1:
+        return None
+    hit = np.nonzero(np.isclose(inner, float(knot), rtol=0.0, atol=1e-12 * (b - a)))[0]
+    if hit.size != 1:
+        return None
+    rest = np.delete(inner, hit[0])
+    if rest.size == 0:
+        D2 = crv.derivative(2)
+        u = np.array([a, b])
+        comps = _curve_components([(lambda t, k=k: D2(t)[..., k]) for k in range(crv.dim)], a, b, None)
+        values = np.stack([quarter_lines(c, u).joined_values() for c in comps], axis=-1)
+        return integrate_twice(u, values, crv(a), crv(b))
+    return optimal_cubic(crv, knots=rest).curve
