@@ -12,6 +12,7 @@ segmentation feature points (thesis 4.6 and a multiscale default)
 splitting   exact splitting at feature points, per-segment smoothing with C0/C1 joins
 knot_insertion, tiller, knot_removal  knot insertion, Tiller's removal, tolerance-driven reduction
 deviation, curve_distance  sampled and refined distances between curves
+expr, real_function, l1_error, l1_linear, optimal_knots  safe formulas; L1-best linear splines with optimal knots (thesis 2.2-2.5)
 points_io   reading points, strokes and curves
 """
 
