@@ -276,6 +276,9 @@ def _evaluate(node: Node, x: np.ndarray) -> Union[np.ndarray, float]:
         return a - b
     if kind == "mul":
         return a * b
+    if kind == "mulz":  # a product that is 0 wherever the first factor is 0 (0 * nan = 0)
+        with np.errstate(invalid="ignore"):
+            return np.where(a == 0.0, 0.0, a * b)
     if kind == "div":
         return np.divide(a, b)
     return np.power(a, b)  # "pow"
@@ -380,6 +383,12 @@ def _differentiate(node: Node) -> Node:
         return _ONE
     if kind == "neg":
         return _neg(_differentiate(node[1]))
+    if kind == "mulz":  # product rule, each term zero where its first factor is
+        a, b = node[1], node[2]
+        da, db = _differentiate(a), _differentiate(b)
+        left = _ZERO if _is(da, 0.0) else ("mulz", da, b)
+        right = _ZERO if _is(db, 0.0) else ("mulz", a, db)
+        return _add(left, right)
     if kind in ("add", "sub", "mul", "div", "pow"):
         a, b = node[1], node[2]
         da, db = _differentiate(a), _differentiate(b)
@@ -398,8 +407,10 @@ def _differentiate(node: Node) -> Node:
             if a[1] == 0.0:
                 return _ZERO
             return _mul(_mul(node, _c(math.log(a[1]) if a[1] > 0 else math.nan)), db)
-        # general: (a^b)' = a^b (b' log a + b a'/a)
-        return _mul(node, _add(_mul(db, _fn("log", a)), _div(_mul(b, da), a)))
+        # general: (a^b)' = a^b (b' log a + b a'/a); the log term is 0 where
+        # b' is (so x**(x/x) at x < 0 differentiates like x**1)
+        log_term = _ZERO if _is(db, 0.0) else ("mulz", db, _fn("log", a))
+        return _mul(node, _add(log_term, _div(_mul(b, da), a)))
     # call
     name, a = node[1], node[2]
     da = _differentiate(a)
@@ -444,5 +455,5 @@ def _render(node: Node, var: str) -> str:
         return f"(-{_render(node[1], var)})"
     if kind == "call":
         return f"{node[1]}({_render(node[2], var)})"
-    sym = {"add": "+", "sub": "-", "mul": "*", "div": "/", "pow": "**"}[kind]
+    sym = {"add": "+", "sub": "-", "mul": "*", "mulz": "*", "div": "/", "pow": "**"}[kind]
     return f"({_render(node[1], var)} {sym} {_render(node[2], var)})"

@@ -255,3 +255,10 @@ def test_any_text_is_parsed_or_refused_with_a_curve_error(text):
 def test_functions_listed_are_the_documented_ones():
     assert sorted(FUNCTIONS) == sorted(["exp", "log", "sqrt", "sin", "cos", "tan", "sinh", "cosh", "tanh", "abs"])
     assert MAX_LENGTH >= 1000
+
+
+def test_power_with_a_constant_valued_exponent_at_a_negative_base():
+    # found by hypothesis: (x**(x/x))' at x = -1 is 1 (x**1), not nan from 0 * log(-1)
+    d = parse_expression("-(x**(x/x))").derivative()
+    assert float(d(np.array(-1.0))) == pytest.approx(-1.0)
+    assert float(d.derivative()(np.array(-1.0))) == pytest.approx(0.0)
