@@ -7,6 +7,15 @@ from pathlib import Path
 
 import pytest
 
+try:  # CI runs property tests on a fixed set of examples; local runs explore new ones
+    from hypothesis import settings as _hyp_settings
+
+    _hyp_settings.register_profile("ci", derandomize=True, print_blob=True)
+    if os.environ.get("CI") == "true":
+        _hyp_settings.load_profile("ci")
+except ImportError:  # pragma: no cover - hypothesis is a test dependency
+    pass
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
