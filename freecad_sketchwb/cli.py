@@ -83,6 +83,18 @@ def _cmd_smooth(args: argparse.Namespace) -> int:
     return 0
 
 
+def number_arg(option: str):
+    """An argparse ``type``: a float, or a usage error naming ``option``."""
+
+    def parse(text: str) -> float:
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} takes a number, got {text!r}") from None
+
+    return parse
+
+
 def _real(text: str, what: str) -> float:
     try:
         return float(text)

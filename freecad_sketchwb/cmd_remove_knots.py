@@ -23,6 +23,8 @@ from pathlib import Path
 
 from core.bspline import CurveError
 
+from .cli import number_arg
+
 __all__ = ["register"]
 
 
@@ -57,14 +59,6 @@ def _count(text: str) -> int:
     return n
 
 
-def _tol(text: str) -> float:
-    try:
-        t = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--tol takes a number, got {text!r}") from None
-    return t
-
-
 def register(subparsers) -> None:
     """Add the ``remove-knots`` sub-command."""
     p = subparsers.add_parser(
@@ -76,7 +70,7 @@ def register(subparsers) -> None:
     p.add_argument("curve", type=Path, help="curve JSON")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--count", type=_count, help="number of knots (poles) to remove")
-    g.add_argument("--tol", type=_tol, help="distance tolerance between the input and the output")
+    g.add_argument("--tol", type=number_arg("--tol"), help="distance tolerance between the input and the output")
     p.add_argument(
         "--method",
         default="auto",

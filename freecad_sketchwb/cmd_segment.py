@@ -34,6 +34,8 @@ from pathlib import Path
 
 from core.bspline import CurveError
 
+from .cli import number_arg
+
 __all__ = ["register"]
 
 
@@ -145,14 +147,6 @@ def plot_segmentation(seg, path: Path) -> None:
         plt.close(fig)
 
 
-def _threshold(text: str) -> float:
-    try:
-        t = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--threshold takes a number, got {text!r}") from None
-    return t
-
-
 def register(subparsers) -> None:
     """Add the ``segment`` sub-command."""
     p = subparsers.add_parser(
@@ -166,7 +160,7 @@ def register(subparsers) -> None:
                    help="segment every stroke of a JSON lines file; one JSON object a line")
     p.add_argument("--method", default="multiscale", choices=["multiscale", "thesis"],
                    help="multiscale (default) or thesis (the rule of thesis 4.6)")
-    p.add_argument("--threshold", type=_threshold, default=None, metavar="T",
+    p.add_argument("--threshold", type=number_arg("--threshold"), default=None, metavar="T",
                    help="override the method's threshold (thesis: tr in 0..1; multiscale: turn / 180 degrees)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
