@@ -517,21 +517,46 @@ class GuiTest:
             same = got.n_poles == want.n_poles and np.allclose(got.poles, want.poles, rtol=0, atol=1e-12)
             self.check(same, f"{name}: reopened document recomputes to the same geometry")
 
+    def extra_steps(self):
+        """Steps of further commands, one module per feature: ``tests/gui/steps_*.py``,
+        each with ``STEPS`` = a list of functions taking this GuiTest (run in file order)."""
+        import glob
+        import importlib.util
+
+        out = []
+        for path in sorted(glob.glob(os.path.join(ROOT, "tests", "gui", "steps_*.py"))):
+            mod_name = os.path.splitext(os.path.basename(path))[0]
+            try:
+                spec = importlib.util.spec_from_file_location(f"sketchwb_gui_{mod_name}", path)
+                module = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(module)
+            except Exception:
+                self.failures.append(f"{mod_name} does not import:\n{traceback.format_exc()}")
+                continue
+            for fn in module.STEPS:
+                out.append((f"{mod_name}.{fn.__name__}", lambda fn=fn: fn(self)))
+        return out
+
     # --------------------------------------------------------------- run
     def run(self):
         steps = [self.step_icons, self.step_startup, self.step_activate, self.step_scene, self.step_wrong_selection,
                  self.step_fit, self.step_smooth_cancel, self.step_smooth_ok, self.step_edit,
                  self.step_other_sources, self.step_info, self.step_timing, self.step_save_reopen]
-        for step in steps:
-            self.say(f"== {step.__name__}")
+        steps = [(s.__name__, s) for s in steps] + self.extra_steps()
+        only = [m for m in os.environ.get("SKETCHWB_GUI_ONLY", "").split(",") if m]
+        if only:  # while developing: start-up plus the named step modules (e.g. steps_segment)
+            steps = [(n, s) for n, s in steps
+                     if n in ("step_startup", "step_activate") or n.split(".")[0] in only]
+        for name, step in steps:
+            self.say(f"== {name}")
             try:
                 step()
             except Exception:
-                self.failures.append(f"{step.__name__} raised:\n{traceback.format_exc()}")
+                self.failures.append(f"{name} raised:\n{traceback.format_exc()}")
                 self.say(traceback.format_exc())
                 if Gui.Control.activeDialog():
                     Gui.Control.closeDialog()
-                if step.__name__ in ("step_startup", "step_activate", "step_scene"):
+                if name in ("step_startup", "step_activate", "step_scene"):
                     break
         ok = not self.failures
         self.say(f"{self.checks} checks, {len(self.failures)} failures")

@@ -10,6 +10,7 @@
 # script, so the test writes a JSON result file and this script checks it.
 # Without freecad or xvfb-run the test is skipped (exit 0), except in CI
 # (CI=true), where it must run.
+# SKETCHWB_GUI_ONLY=steps_x[,steps_y] runs start-up plus those tests/gui/steps_*.py modules only.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 shots="${SKETCHWB_SCREENSHOTS:-/tmp/sketchwb-screens}"
@@ -24,7 +25,10 @@ for tool in freecad freecadcmd xvfb-run; do
     fi
 done
 # a script FreeCAD cannot load would leave the GUI waiting until the timeout
-python3 -m py_compile "$root/tests/gui/gui_test.py" || { echo "gui test: gui_test.py does not compile" >&2; exit 1; }
+for script in "$root"/tests/gui/gui_test.py "$root"/tests/gui/steps_*.py; do
+    [ -e "$script" ] || continue
+    python3 -m py_compile "$script" || { echo "gui test: $script does not compile" >&2; exit 1; }
+done
 tmp="$(mktemp -d /tmp/sketchwb-gui.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 export SKETCHWB_ROOT="$root"
@@ -35,10 +39,10 @@ rm -f "$shots"/*.png "$shots/gui_test.log" "$shots/result.json"
 result="$shots/result.json"
 echo "== GUI test (FreeCAD under Xvfb; screenshots in $shots)"
 SKETCHWB_SCREENSHOTS="$shots" SKETCHWB_GUI_RESULT="$result" QTWEBENGINE_DISABLE_SANDBOX=1 \
-    timeout 600 xvfb-run -a -s "-screen 0 1400x1000x24" freecad "$root/tests/gui/gui_test.py" \
+    timeout 900 xvfb-run -a -s "-screen 0 1400x1000x24" freecad "$root/tests/gui/gui_test.py" \
     >"$tmp/freecad.log" 2>&1
 rc=$?
-grep -E '^(FAIL|slider step|Smooth panel opened|[0-9]+ checks)' "$shots/gui_test.log" 2>/dev/null || true
+grep -E '^(FAIL|slider step|Smooth panel opened|measured:|[0-9]+ checks)' "$shots/gui_test.log" 2>/dev/null || true
 if [ ! -s "$result" ]; then
     echo "gui test: no result file (freecad exit status $rc); the end of FreeCAD's output:" >&2
     tail -40 "$tmp/freecad.log" >&2
