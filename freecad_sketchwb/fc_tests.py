@@ -637,3 +637,22 @@ class TestAddon(unittest.TestCase):
     def test_start_up_imported_no_numerics(self):
         for name in ("core", "core.smoothing", "freecad_sketchwb.part_bridge", "scipy"):
             self.assertNotIn(name, STARTUP_MODULES)
+
+
+# ------------------------------------------------------- further modules
+def _include_more_tests() -> None:
+    """Test classes of later features live in ``freecad_sketchwb/fc_tests_*.py``
+    (they may import :class:`DocumentCase` from here); they are pulled into this
+    module so that ``freecadcmd -t freecad_sketchwb.fc_tests`` runs them too."""
+    import glob
+    import importlib
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    for path in sorted(glob.glob(os.path.join(here, "fc_tests_*.py"))):
+        module = importlib.import_module(f"{__package__}.{os.path.splitext(os.path.basename(path))[0]}")
+        for name, obj in vars(module).items():
+            if name.startswith("Test") and isinstance(obj, type) and issubclass(obj, unittest.TestCase):
+                globals()[name] = obj
+
+
+_include_more_tests()
