@@ -27,8 +27,9 @@ Run from the checkout::
    curves with 6 and 9 interior knots, one knot removed, the best knot for
    each method; the error is the infinity norm of the distance between the
    curves (two-sided, true), and the parametric one beside it.  Standard vs
-   least-squares refit vs the thesis's optimal method (when
-   ``core.optimal_knots`` provides ``remove_knot_optimal``).
+   least-squares refit vs the project's optimal method vs the thesis's
+   optimal removal exactly as printed (double integration of the optimal
+   ``C''``, ``remove_knot_optimal(poles="integrate")``).
 
 The curves are read with OCP directly (STEPControl_Reader / IGESControl_Reader,
 TopExp, BRep_Tool.Curve_s) and converted by the small helper below.  Prints
@@ -212,8 +213,22 @@ def random_cubic(n_inner: int, rng) -> BSplineCurve:
     return BSplineCurve(3, t, rng.uniform(0, 1, (n_inner + 4, 2)))
 
 
+def thesis_removal(c: BSplineCurve, u: float):
+    """The thesis's optimal removal as printed (2.6): its knots, double integration."""
+    from core.curve_distance import curve_deviation
+    from core.optimal_knots import remove_knot_optimal
+
+    d = remove_knot_optimal(c, u, poles="integrate")
+    if d is None:
+        raise ValueError("not applicable")
+    dv = curve_deviation(c, d)
+    return dv.hausdorff.value, dv.parametric.value
+
+
 def one_knot_table(n_curves: int, seed: int = 2009):
     methods = [m for m in ("standard", "lsq", "optimal") if m in available_methods()]
+    if "optimal" in methods:
+        methods.append("thesis")
     rng = np.random.default_rng(seed)
     out = {}
     for n_inner in (6, 9):
@@ -229,11 +244,15 @@ def one_knot_table(n_curves: int, seed: int = 2009):
                     try:
                         with warnings.catch_warnings():
                             warnings.simplefilter("ignore")
-                            r = remove_knot(c, float(u), method=m)
+                            if m == "thesis":
+                                dev, par = thesis_removal(c, float(u))
+                            else:
+                                r = remove_knot(c, float(u), method=m)
+                                dev, par = r.max_deviation, r.parametric_deviation
                     except ValueError:
                         continue
-                    if r.max_deviation < best:
-                        best, bpar = r.max_deviation, r.parametric_deviation
+                    if dev < best:
+                        best, bpar = dev, par
                 tm[m] += time.perf_counter() - t0
                 errs[m].append(best)
                 pars[m].append(bpar)
@@ -311,20 +330,25 @@ def main(argv=None) -> int:
         med = {m: float(np.median(d["errors"][m])) for m in methods}
         pmed = {m: float(np.median(d["parametric"][m])) for m in methods}
         ratio_l = float(np.median(np.array(d["errors"]["lsq"]) / np.array(d["errors"]["standard"])))
-        opt = "n/a (issue 5)"
-        ratio_o = "n/a"
+        opt = thesis = "n/a"
+        ratio_o = ratio_t = "n/a"
         if "optimal" in methods:
             opt = f"{med['optimal']:.4g} / {pmed['optimal']:.4g}"
             ratio_o = f"{float(np.median(np.array(d['errors']['optimal']) / np.array(d['errors']['standard']))):.3f}"
+            thesis = f"{med['thesis']:.4g} / {pmed['thesis']:.4g}"
+            ratio_t = f"{float(np.median(np.array(d['errors']['thesis']) / np.array(d['errors']['standard']))):.3f}"
         trows.append([n_inner, n_curves, f"{med['standard']:.4g} / {pmed['standard']:.4g}",
-                      f"{med['lsq']:.4g} / {pmed['lsq']:.4g}", opt, f"{ratio_l:.3f}", ratio_o,
+                      f"{med['lsq']:.4g} / {pmed['lsq']:.4g}", opt, thesis, f"{ratio_l:.3f}", ratio_o, ratio_t,
                       " ".join(f"{m[:3]} {d['times'][m] / n_curves:.2f}" for m in methods)])
         summary[f"one_knot_{n_inner}"] = {"median_error": med, "median_parametric": pmed,
                                           "median_lsq_over_standard": ratio_l,
                                           "errors": d["errors"], "times": d["times"]}
     table("One knot removed, best knot for each method (thesis table 3.6 kind)",
-          ["interior knots", "curves", "standard", "lsq refit", "optimal", "lsq/std", "opt/std", "s per curve"],
+          ["interior knots", "curves", "standard", "lsq refit", "optimal", "thesis 2.6", "lsq/std", "opt/std",
+           "thesis/std", "s per curve"],
           trows, ["random cubic plane curves on [0, 1], poles uniform in the unit square, knots uniform",
+                  "optimal: the thesis's knots for C'' (or the kept ones where re-placing does not help), poles "
+                  "fitted to C (L2 or minimax) or integrated twice, the closest; thesis 2.6: double integration only",
                   "error: median over the curves of the two-sided (infinity norm) distance / the parametric one",
                   "ratios: medians of the per-curve ratios of the two-sided errors"])
     summary["total_seconds"] = time.perf_counter() - T0

@@ -3,8 +3,9 @@
 Thesis 2.6 compares two ways of removing a knot from a cubic B-spline: the
 *standard* one (Tiller's algorithm, :mod:`core.tiller`), which is local and
 keeps the other knots where they are, and the thesis's *optimal* one, which
-works on :math:`C''`, re-places the remaining knots optimally and integrates
-twice (:mod:`core.optimal_knots`, plugged in through :data:`METHODS`).  This
+works on :math:`C''` and re-places the remaining knots optimally
+(:mod:`core.optimal_knots`, plugged in through :data:`METHODS`; see *The
+optimal method* below).  This
 module adds a third step, the *least-squares refit*: the L2-best curve on the
 reduced knot vector,
 
@@ -45,13 +46,22 @@ lists every removal with its method.
 
 The optimal method
 ------------------
-``METHODS["optimal"]`` calls ``core.optimal_knots.remove_knot_optimal(curve,
-knot) -> BSplineCurve | None`` (thesis 2.6: ``C''`` without the knot, the
-other knots re-placed optimally, integrated twice with the end points kept)
-when that module provides it; it applies to non-rational cubics with simple
-interior knots.  Without it, ``method="optimal"`` raises a
-:class:`~core.bspline.CurveError` naming the missing module, and ``auto``
-uses the other methods.
+``METHODS["optimal"]`` takes the knot vector of the thesis's optimal removal,
+``core.optimal_knots.optimal_removal(curve, knot)`` (2.6: ``C''`` without the
+knot, the other knots re-placed optimally for ``C''`` by 2.4.1), and chooses
+the poles on it.  Printed as in the thesis, the poles come from integrating
+the optimal ``S''`` twice with the end points kept; the error of ``S''``
+then reaches ``S`` magnified by up to ``(b - a)^2 / 8`` (2.5.1), and on
+random cubics that curve is farther from ``C`` than Tiller's
+(benchmarks/report_knot_removal.py).  So the step also fits the original
+curve on the same knots, by least squares (:func:`lsq_refit`) and in the
+maximum norm (*minimax refit*, :func:`minimax_refit`, Lawson's iteration), and
+on the kept knots where re-placing them does not help; it returns whichever
+of these candidates is closest (two-sided sampled distance).  The end
+conditions are those of ``continuity`` (double integration only for C0).  It
+applies to non-rational cubics with simple interior knots; elsewhere
+``method="optimal"`` raises a :class:`~core.bspline.CurveError` saying why,
+and ``auto`` uses the other methods.
 
 References
 ----------
@@ -84,6 +94,7 @@ __all__ = [
     "remove_knot",
     "remove_knots",
     "lsq_refit",
+    "minimax_refit",
     "move_knots",
     "parse_method",
     "OPTIMAL_MODULE",
@@ -100,6 +111,11 @@ SAFETY = 0.02
 MOVE_ITERATIONS = 12
 #: Samples per original knot span of the in-loop check (times degree + 1).
 CHECK_SAMPLES = 4
+#: Lawson iterations of the minimax refit, and its samples per knot span.
+MINIMAX_ITERATIONS = 60
+MINIMAX_SAMPLES = 12
+#: The minimax refit stops once its best maximum is within this factor of Lawson's lower bound.
+MINIMAX_RTOL = 0.01
 _CONTINUITY = {"C0": 0, "C1": 1}
 
 
@@ -215,6 +231,60 @@ class _Fitter:
         return BSplineCurve.construct_fast(p, t, P)
 
 
+    def minimax(self, knots: np.ndarray, iterations: int = MINIMAX_ITERATIONS) -> BSplineCurve | None:
+        """The curve on ``knots`` (end conditions kept) that comes closest to the
+        original in the largest distance at equal parameters: Lawson's iteration
+        (module doc, *minimax refit*); ``None`` if there are too few poles."""
+        from scipy.sparse.linalg import spsolve
+
+        p, r = self.p, self.r
+        t = np.array(knots, dtype=float)
+        n = t.size - p - 1
+        if n < 2 * (r + 1):
+            return None
+        br = np.unique(np.concatenate([np.unique(t), self.breaks]))
+        s = np.linspace(0.0, 1.0, MINIMAX_SAMPLES + 1)[:-1]
+        x = np.concatenate([(br[:-1, None] + np.diff(br)[:, None] * s[None, :]).ravel(), br[-1:]])
+        Y = self.C(x)
+        A = BSpline.design_matrix(np.array(x), t, p).tocsc()
+        idx_f = np.r_[0 : r + 1, n - r - 1 : n]
+        free = np.ones(n, bool)
+        free[idx_f] = False
+        P = np.zeros((n, Y.shape[1]))
+        P[idx_f] = _end_poles(t, p, r, *self.ends)
+        if not np.any(free):
+            return BSplineCurve.construct_fast(p, t, P)
+        Af = A[:, np.nonzero(free)[0]]
+        rhs = Y - A[:, idx_f] @ P[idx_f]
+        w = np.full(x.size, 1.0 / x.size)
+        best, best_P = np.inf, None
+        for _ in range(max(1, int(iterations))):
+            G = (Af.T @ Af.multiply(w[:, None])).tocsc()
+            B = np.asarray(Af.T @ (w[:, None] * rhs))
+            try:
+                Pf = np.linalg.solve(G.toarray(), B) if G.shape[0] <= 400 else spsolve(G, B).reshape(B.shape)
+            except np.linalg.LinAlgError:
+                break
+            if not np.all(np.isfinite(Pf)):
+                break
+            res = np.linalg.norm(rhs - Af @ Pf, axis=1)
+            top = float(res.max())
+            if top < best:
+                best, best_P = top, Pf
+            lower = float(np.sqrt(np.sum(w * res**2)))  # weighted L2 error <= minimax error
+            if top == 0.0 or best <= (1.0 + MINIMAX_RTOL) * lower:
+                break
+            w = w * res
+            total = w.sum()
+            if not total > 0:
+                break
+            w /= total
+        if best_P is None:
+            return None
+        P[free] = best_P
+        return BSplineCurve.construct_fast(p, t, P)
+
+
 @lru_cache(maxsize=32)
 def _legendre(q: int) -> tuple[np.ndarray, np.ndarray]:
     return leggauss(q)
@@ -272,6 +342,58 @@ def lsq_refit(curve: BSplineCurve, knots, continuity: str = "C0") -> BSplineCurv
     if (t[0], t[-1]) != crv.domain:
         raise CurveError(f"the knots must span the curve's domain {crv.domain}, got [{t[0]}, {t[-1]}]")
     out = _Fitter(crv, r).fit(t)
+    if out is None:
+        raise CurveError(f"{t.size - crv.degree - 1} poles are too few for {continuity} end conditions")
+    return out
+
+
+def minimax_refit(curve: BSplineCurve, knots, continuity: str = "C0") -> BSplineCurve:
+    """The curve on another knot vector closest to ``curve`` in the maximum distance.
+
+    Minimises :math:`\\max_k \\lVert C(x_k) - D(x_k) \\rVert_2` over dense
+    samples ``x_k`` (:data:`MINIMAX_SAMPLES` per span of both knot vectors),
+    the end conditions kept, by Lawson's iteration: weighted least squares
+    with weights :math:`w_k \\leftarrow w_k \\lVert r_k \\rVert / \\sum_j w_j
+    \\lVert r_j \\rVert`, starting from equal weights.  For any weights
+    summing to one, the weighted L2 error of the weighted fit is a lower bound
+    of the minimax error; the iteration stops within :data:`MINIMAX_RTOL` of it
+    or after :data:`MINIMAX_ITERATIONS`, returning the best iterate.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        A non-rational curve.
+    knots : array_like
+        Full clamped knot vector of the same degree on the same domain.
+    continuity : {"C0", "C1"}
+        Keep the end points, or also the end first derivatives.
+
+    References
+    ----------
+    C. L. Lawson, *Contributions to the theory of linear least maximum
+    approximation*, thesis, UCLA (1961); J. R. Rice, K. H. Usow, "The Lawson
+    algorithm and extensions", Math. Comp. 22 (1968) 118-127.
+
+    Examples
+    --------
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> t = [0, 0, 0, 0, 1, 1, 1, 1]
+    >>> x = np.linspace(0, 1, 2001)
+    >>> e_mm = np.linalg.norm(minimax_refit(c, t)(x) - c(x), axis=1).max()
+    >>> e_l2 = np.linalg.norm(lsq_refit(c, t)(x) - c(x), axis=1).max()
+    >>> bool(e_mm < e_l2)
+    True
+    """
+    crv = curve.require_polynomial("the minimax refit")
+    r = _end_order(continuity)
+    t = np.asarray(knots, dtype=float)
+    try:
+        BSplineCurve(crv.degree, t, np.zeros((t.size - crv.degree - 1, crv.dim)))
+    except (CurveError, ValueError) as err:
+        raise CurveError(f"bad knot vector for the refit: {err}") from None
+    if (t[0], t[-1]) != crv.domain:
+        raise CurveError(f"the knots must span the curve's domain {crv.domain}, got [{t[0]}, {t[-1]}]")
+    out = _Fitter(crv, r).minimax(t)
     if out is None:
         raise CurveError(f"{t.size - crv.degree - 1} poles are too few for {continuity} end conditions")
     return out
@@ -341,6 +463,7 @@ class _Context:
     original: BSplineCurve
     fitter: _Fitter | None
     end_order: int
+    checker: "_Checker | None" = None
 
 
 def _standard_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurve | None:
@@ -366,7 +489,7 @@ def _optimal_function():
         if err.name in (OPTIMAL_MODULE, OPTIMAL_MODULE.split(".")[0]):
             return None
         raise
-    return getattr(mod, "remove_knot_optimal", None)
+    return getattr(mod, "optimal_removal", None)
 
 
 def _optimal_applies(curve: BSplineCurve) -> str | None:
@@ -382,30 +505,42 @@ def _optimal_applies(curve: BSplineCurve) -> str | None:
 
 
 def _optimal_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurve | None:
+    """The thesis's knots (C'' without ``u``, the rest re-placed optimally) or,
+    where re-placing does not help, the rest where they were; poles: its double
+    integration (C0 only), the L2 fit or the minimax fit of the original on
+    those knots; whichever is closest (module doc)."""
     fn = _optimal_function()
-    if fn is None or _optimal_applies(current) is not None:
+    if fn is None or ctx.fitter is None or _optimal_applies(current) is not None:
         return None
     try:
         with np.errstate(all="ignore"):
-            out = fn(current, u)
+            res = fn(current, u)
     except (ValueError, ArithmeticError, np.linalg.LinAlgError):
         return None
-    if not isinstance(out, BSplineCurve) or not np.all(np.isfinite(out.poles)):
+    if res is None or res.knots.size != current.knots.size - 1:
         return None
-    if out.n_poles != current.n_poles - 1 or out.domain != current.domain:
+    cands = []
+    if ctx.end_order == 0 and np.all(np.isfinite(res.integrated.poles)):
+        cands.append(res.integrated)
+    t = np.array(current.knots)
+    kept = np.delete(t, int(np.searchsorted(t, u, side="right") - 1))
+    for knots in (res.knots, kept):
+        for make in (ctx.fitter.fit, ctx.fitter.minimax):
+            try:
+                out = make(knots)
+            except (ValueError, np.linalg.LinAlgError):
+                out = None
+            if out is not None and np.all(np.isfinite(out.poles)):
+                cands.append(out)
+    if not cands:
         return None
-    if ctx.end_order >= 1:
-        o = ctx.original
-        a, b = o.domain
-        scale = max(1.0, float(np.abs(o.poles).max()))
-        for x in (a, b):
-            if np.abs(out(x, 1) - o(x, 1)).max() > 1e-9 * scale * max(1.0, np.abs(o(x, 1)).max()):
-                return None
-    return out
+    chk = ctx.checker or _Checker(ctx.original)
+    errs = [min(chk.parametric(c), chk.geometric(c)) for c in cands]
+    return cands[int(np.argmin(errs))]
 
 
 #: The removal steps by name.  ``"optimal"`` calls
-#: ``core.optimal_knots.remove_knot_optimal(curve, knot)`` when that exists.
+#: ``core.optimal_knots.optimal_removal(curve, knot)`` when that exists.
 METHODS: dict[str, StepFunction] = {
     "standard": _standard_step,
     "lsq": _lsq_step,
@@ -433,7 +568,7 @@ def parse_method(method: str, curve: BSplineCurve) -> list[str]:
     if key == "optimal":
         if _optimal_function() is None:
             raise CurveError(
-                f"the optimal method needs {OPTIMAL_MODULE} (remove_knot_optimal), which is not available yet; "
+                f"the optimal method needs {OPTIMAL_MODULE} (optimal_removal), which is not available yet; "
                 "use --method standard or auto"
             )
         why = _optimal_applies(curve)
@@ -489,7 +624,7 @@ def _prepare(curve: BSplineCurve, method: str, continuity: str):
     r = _end_order(continuity)
     methods = parse_method(method, curve)
     fitter = None if curve.is_rational else _Fitter(curve.require_polynomial("knot removal"), r)
-    return methods, _Context(curve, fitter, r)
+    return methods, _Context(curve, fitter, r, _Checker(curve))
 
 
 def _knot_value(curve: BSplineCurve, index_or_value) -> float:
@@ -549,7 +684,7 @@ def remove_knot(curve: BSplineCurve, index_or_value, method: str = "auto", conti
     """
     methods, ctx = _prepare(curve, method, continuity)
     u = _knot_value(curve, index_or_value)
-    checker = _Checker(curve)
+    checker = ctx.checker
     best = _best_step(ctx, methods, curve, u, checker, None)
     if best is None:
         raise CurveError(f"no method ({', '.join(methods)}) can remove {u:g} with {continuity} ends kept")
@@ -633,7 +768,7 @@ def remove_knots(
             raise CurveError(f"tol must be a number, got {tol!r}") from None
         if not (np.isfinite(tol) and tol >= 0):
             raise CurveError(f"tol must be a finite number >= 0, got {tol!r}")
-    checker = _Checker(curve)
+    checker = ctx.checker
     if count is not None:
         return _remove_count(curve, count, methods, ctx, checker, candidates)
     return _remove_tol(curve, tol, methods, ctx, checker, candidates, move)

@@ -89,6 +89,9 @@ __all__ = [
     "CubicFit",
     "integrate_twice",
     "remove_knot_optimal",
+    "optimal_removal",
+    "OptimalRemoval",
+    "POLE_RULES",
     "LinearSplineFit",
     "asymptotic_l1_error",
     "best_values",
@@ -548,17 +551,47 @@ def _curve_distance_l1(c1: BSplineCurve, c2: BSplineCurve) -> float:
     return float(np.sum(_adaptive_abs_integral(g, br[:-1], br[1:], 1e-14 * scale)))
 
 
-def remove_knot_optimal(curve: BSplineCurve, knot: float) -> Optional[BSplineCurve]:
-    """Remove one interior knot of a cubic and re-place the others optimally (thesis 2.6).
+@dataclass(frozen=True, eq=False)
+class OptimalRemoval:
+    """The thesis's optimal removal of one knot (2.6), before the poles are chosen.
 
-    ``C''`` loses the knot; the remaining knots are the start of the
-    plane-curve optimisation (2.4.1) for ``C''``; the result is integrated
-    twice with the end points of ``curve`` kept (2.5).  With no interior
-    knot left, ``S''`` is the quarter-point line of every coordinate.
+    Attributes
+    ----------
+    knots : numpy.ndarray
+        Full clamped cubic knot vector with one interior knot less, the
+        remaining interior knots re-placed optimally for ``C''`` (2.4.1).
+    integrated : BSplineCurve
+        The thesis's curve on ``knots``: ``S''`` integrated twice with
+        ``S(a) = C(a)`` and ``S(b) = C(b)`` (2.6 step 4).
+    """
+
+    knots: np.ndarray
+    integrated: BSplineCurve
+
+
+#: How :func:`remove_knot_optimal` chooses the poles on the optimal knots.
+POLE_RULES = ("best", "integrate", "lsq", "minimax")
+
+
+def optimal_removal(curve: BSplineCurve, knot: float) -> Optional[OptimalRemoval]:
+    """Steps 1-4 of the thesis's optimal knot removal (2.6) for one knot.
+
+    1. ``C''`` of the cubic (2.6.1), a continuous linear spline; 2. the knot
+    ``knot`` leaves it; 3. the remaining interior knots are the start of the
+    plane-curve optimisation (2.4.1) for ``C''``; 4. the optimal ``S''`` is
+    integrated twice with the end points of ``curve`` kept (2.5).  With no
+    interior knot left, ``S''`` is the quarter-point line of every coordinate.
+
+    The local rule of 2.6.2 (``Q1 = P1 + gamma e``, ``Q3 = P3 + gamma e`` with
+    ``e = P2 - alpha P1 - beta P3``) is not needed: step 3 recomputes the best
+    lines from ``C''`` itself for the new knots, so the removed linear
+    spline's poles never enter the result.  (For the record: the vertex errors
+    are ``|gamma1| |e|``, ``|gamma3| |e|`` and ``|1 - alpha gamma1 - beta gamma3| |e|``,
+    whose largest value is smallest, ``|e|/2``, at ``gamma1 = gamma3 = 1/2``.)
 
     Returns
     -------
-    BSplineCurve or None
+    OptimalRemoval or None
         ``None`` when ``knot`` is not an interior knot of ``curve`` or the
         curve is not a non-rational cubic with simple interior knots.
     """
@@ -578,5 +611,72 @@ def remove_knot_optimal(curve: BSplineCurve, knot: float) -> Optional[BSplineCur
         u = np.array([a, b])
         comps = _curve_components([(lambda t, k=k: D2(t)[..., k]) for k in range(crv.dim)], a, b, None)
         values = np.stack([quarter_lines(c, u).joined_values() for c in comps], axis=-1)
-        return integrate_twice(u, values, crv(a), crv(b))
-    return optimal_cubic(crv, knots=rest).curve
+        S = integrate_twice(u, values, crv(a), crv(b))
+    else:
+        S = optimal_cubic(crv, knots=rest).curve
+    return OptimalRemoval(knots=np.array(S.knots), integrated=S)
+
+
+def remove_knot_optimal(
+    curve: BSplineCurve, knot: float, poles: str = "best", continuity: str = "C0"
+) -> Optional[BSplineCurve]:
+    """Remove one interior knot of a cubic the thesis's way (2.6): optimal knots for ``C''``.
+
+    The knot vector is that of :func:`optimal_removal` (``C''`` without the
+    knot, the other knots re-placed optimally).  The poles on it:
+
+    * ``"integrate"`` - the thesis's double integration with the end points
+      kept (C0 only);
+    * ``"lsq"`` - the L2-best curve on the optimal knots
+      (:func:`core.knot_removal.lsq_refit`, end conditions kept);
+    * ``"minimax"`` - the curve on the optimal knots closest to ``curve`` in
+      the maximum distance at equal parameters (Lawson's iteration,
+      :func:`core.knot_removal.minimax_refit`);
+    * ``"best"`` (default) - the closest of the three (of the last two for C1),
+      by the maximum distance at dense samples.
+
+    Double integration fixes ``S`` from ``S''`` and two end points, so the
+    L1 error of ``S''`` reaches ``S`` magnified by up to ``(b - a)^2 / 8``
+    (2.5.1); the poles fitted to ``C`` itself are usually several times closer
+    (benchmarks/report_knot_removal.py).
+
+    Returns
+    -------
+    BSplineCurve or None
+        ``None`` when ``knot`` is not an interior knot of ``curve`` or the
+        curve is not a non-rational cubic with simple interior knots.
+
+    Raises
+    ------
+    CurveError
+        For an unknown ``poles`` rule, or ``"integrate"`` with C1 ends.
+    """
+    from .knot_removal import _end_order, lsq_refit, minimax_refit
+
+    rule = str(poles).strip().lower()
+    if rule not in POLE_RULES:
+        raise CurveError(f"poles must be one of {', '.join(POLE_RULES)}; got {poles!r}")
+    r = _end_order(continuity)
+    if rule == "integrate" and r > 0:
+        raise CurveError("the thesis's double integration keeps the end points only (C0); use poles='lsq' or 'minimax'")
+    res = optimal_removal(curve, knot)
+    if res is None:
+        return None
+    if rule == "integrate":
+        return res.integrated
+    cands = [] if r > 0 or rule != "best" else [res.integrated]
+    try:
+        if rule in ("best", "lsq"):
+            cands.append(lsq_refit(curve, res.knots, continuity))
+        if rule in ("best", "minimax"):
+            cands.append(minimax_refit(curve, res.knots, continuity))
+    except CurveError:
+        if not cands:
+            return None
+    if len(cands) == 1:
+        return cands[0]
+    a, b = curve.domain
+    x = np.unique(np.concatenate([np.linspace(a, b, 64 * (curve.n_poles + 1)), curve.knots]))
+    Y = curve(x)
+    errs = [float(np.max(np.linalg.norm(c(x) - Y, axis=1))) for c in cands]
+    return cands[int(np.argmin(errs))]

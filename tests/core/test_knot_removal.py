@@ -1,5 +1,7 @@
 """Knot removal: exactness, the tolerance, end conditions, methods, errors."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -177,11 +179,12 @@ def test_optimal_method_plugs_in_through_the_registry(monkeypatch):
     calls = []
 
     def fake_optimal(crv, knot=None):
-        # a stand-in for core.optimal_knots.remove_knot_optimal: the L2 refit
+        # a stand-in for core.optimal_knots.optimal_removal: the remaining knots, the L2 refit
         calls.append(knot)
         t = np.array(crv.knots)
         i = int(np.searchsorted(t, knot, side="right") - 1)
-        return lsq_refit(crv, np.delete(t, i))
+        t = np.delete(t, i)
+        return SimpleNamespace(knots=t, integrated=lsq_refit(crv, t))
 
     monkeypatch.setattr(kr, "_optimal_function", lambda: fake_optimal)
     c = curve(3, seed=3)

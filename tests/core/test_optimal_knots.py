@@ -254,11 +254,20 @@ def test_cubic_refuses_other_curves():
 def test_remove_knot_optimal():
     C = interpolated_spiral(12)
     inner = np.unique(C.knots[4:-4])
-    S = remove_knot_optimal(C, inner[3])
+    S = remove_knot_optimal(C, inner[3], poles="integrate")  # the thesis's own curve
     assert S is not None and S.n_poles == C.n_poles - 1
     a, b = C.domain
     assert np.allclose(S(a), C(a), atol=1e-12) and np.allclose(S(b), C(b), atol=1e-11)
     assert l1_distance(C, S) < 0.05 * l1_distance(C, BSplineCurve(3, clamped_knots([a, b], 3), C.poles[[0, 1, -2, -1]]))
+    # the default takes the closest of integrate / lsq / minimax on the same knots
+    best = remove_knot_optimal(C, inner[3])
+    assert np.array_equal(best.knots, S.knots)
+    x = np.linspace(*C.domain, 5001)
+    assert np.linalg.norm(best(x) - C(x), axis=1).max() <= np.linalg.norm(S(x) - C(x), axis=1).max() * (1 + 1e-9)
+    with pytest.raises(CurveError, match="end points only"):
+        remove_knot_optimal(C, inner[3], poles="integrate", continuity="C1")
+    with pytest.raises(CurveError, match="poles must be one of"):
+        remove_knot_optimal(C, inner[3], poles="magic")
     assert remove_knot_optimal(C, 0.123456) is None
     # one interior knot: removing it leaves a single Bezier segment with the same ends
     one = BSplineCurve(3, clamped_knots([0, 0.4, 1], 3), np.random.default_rng(1).normal(size=(5, 2)))
