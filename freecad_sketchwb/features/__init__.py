@@ -11,9 +11,13 @@ sources  selected edges, wires, vertices -> one core curve or points
 fit      ``make_fit``: points, a polyline or a wire -> one B-spline (FitFeature)
 smooth   ``make_smooth``: a curve at a real multiresolution level (SmoothFeature)
 info     poles, knots, degree and deviation of a curve, as text
+segment  ``make_segment``: a curve cut at its accepted feature points, one edge a segment (SegmentFeature)
+smooth_segment  ``make_smooth_segment``: one segment of a chain smoothed, joins C0/C1 (SmoothSegmentFeature)
+remove_knots    ``make_remove_knots``: fewer knots by count or tolerance (RemoveKnotsFeature)
 
 Saved documents name the proxy classes by module path
 (``freecad_sketchwb.features.smooth.SmoothFeature``,
-``freecad_sketchwb.features.fit.FitFeature``): keep these paths, or leave an
+``freecad_sketchwb.features.fit.FitFeature``, ``...segment.SegmentFeature``,
+``...smooth_segment.SmoothSegmentFeature``, ``...remove_knots.RemoveKnotsFeature``): keep these paths, or leave an
 alias behind when a class moves.  Nothing here imports numpy at package import.
 """

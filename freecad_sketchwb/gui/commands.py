@@ -42,6 +42,8 @@ COMMAND_MODULES = (
     "freecad_sketchwb.gui.cmd_segment",
     "freecad_sketchwb.gui.cmd_smooth_segment",
     "freecad_sketchwb.gui.cmd_remove_knots",
+    "freecad_sketchwb.gui.cmd_sketch_stroke",
+    "freecad_sketchwb.gui.cmd_curvature_comb",
 )
 #: Toolbar and menu order; commands not listed go last.
 TOOLBAR_ORDER = (
@@ -51,6 +53,8 @@ TOOLBAR_ORDER = (
     "Sketchwb_SmoothSegment",
     "Sketchwb_RemoveKnots",
     "Sketchwb_Info",
+    "Sketchwb_SketchStroke",
+    "Sketchwb_CurvatureComb",
 )
 
 

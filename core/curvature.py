@@ -1,0 +1,277 @@
+"""Curvature, arc length and curvature combs of B-spline curves (fairness by eye, thesis ch. 5).
+
+For a regular curve :math:`r(u)` in the plane or in space the curvature vector is
+
+.. math::
+
+    \\kappa\\,N = \\frac{r'' \\lVert r' \\rVert^2 - r' (r' \\cdot r'')}{\\lVert r' \\rVert^4},
+    \\qquad \\kappa = \\lVert \\kappa N \\rVert
+    = \\frac{\\lVert r' \\times r'' \\rVert}{\\lVert r' \\rVert^3},
+
+pointing to the centre of curvature; in the plane the *signed* curvature is
+:math:`k = (x'y'' - y'x'') / \\lVert r' \\rVert^3` (positive where the curve turns left).
+Rational curves are evaluated through the curve type's own rational derivatives.
+
+A *curvature comb* draws at sample points :math:`r(u_i)` a tooth from the curve
+to :math:`r(u_i) - s\\,\\kappa N(u_i)`: its length is the curvature times the scale
+:math:`s` and it points away from the centre of curvature (the convention of CAD
+systems), so that the envelope of the tooth tips shows curvature changes,
+inflections (teeth change side) and curvature jumps at joins.  The thesis judges
+its sketched curves by eye (figures 5.2-5.14); the comb makes that judgement
+repeatable.
+
+References
+----------
+L. Chieppa, thesis (2009), ch. 5; M. P. do Carmo, *Differential Geometry of
+Curves and Surfaces*, 1976, 1-5 (curvature of a parametrised curve).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .bspline import BSplineCurve, CurveError
+
+__all__ = [
+    "curvature_vector",
+    "curvature",
+    "signed_curvature",
+    "arc_length",
+    "Comb",
+    "comb",
+    "auto_scale",
+    "AUTO_TOOTH_FRACTION",
+    "MAX_TEETH",
+]
+
+#: :func:`auto_scale` makes the longest tooth this fraction of the curves' extent.
+AUTO_TOOTH_FRACTION = 0.25
+#: More teeth than this are refused (a comb is looked at, not integrated).
+MAX_TEETH = 100_000
+#: Newton steps refining the arc-length spacing of the teeth.
+NEWTON_STEPS = 2
+#: Below this speed (relative to the curve's extent per unit parameter) the curve is singular.
+SPEED_REL_TOL = 1e-12
+
+
+def _check_curve(curve: BSplineCurve) -> None:
+    if not isinstance(curve, BSplineCurve):
+        raise CurveError(f"curvature takes a BSplineCurve, got {type(curve).__name__}")
+    if curve.degree < 2:
+        # a polyline has zero curvature inside its spans and none defined at its corners
+        return
+
+
+def _params(curve: BSplineCurve, u) -> np.ndarray:
+    try:
+        x = np.atleast_1d(np.array(u, dtype=float))
+    except (TypeError, ValueError):
+        raise CurveError(f"parameters must be numbers, got {u!r}") from None
+    if x.ndim != 1 or not np.all(np.isfinite(x)):
+        raise CurveError("parameters must be a flat list of finite numbers")
+    a, b = curve.domain
+    tol = 1e-12 * max(1.0, abs(b - a))
+    if x.size and (x.min() < a - tol or x.max() > b + tol):
+        raise CurveError(f"parameters must lie in the curve's range [{a:g}, {b:g}]")
+    return np.clip(x, a, b)
+
+
+def _extent(curve: BSplineCurve) -> float:
+    P = curve.poles
+    return float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+
+
+def _derivatives(curve: BSplineCurve, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    d1 = np.asarray(curve(u, 1), dtype=float)
+    if curve.degree >= 2:
+        d2 = np.asarray(curve(u, 2), dtype=float)
+    else:
+        d2 = np.zeros_like(d1)
+    speed = np.linalg.norm(d1, axis=1)
+    a, b = curve.domain
+    floor = SPEED_REL_TOL * max(_extent(curve), 1e-300) / max(b - a, 1e-300)
+    bad = np.nonzero(speed <= floor)[0]
+    if bad.size:
+        raise CurveError(
+            f"the curve is singular (zero speed) at u = {u[bad[0]]:g}; curvature is undefined there"
+        )
+    return d1, d2
+
+
+def curvature_vector(curve: BSplineCurve, u) -> np.ndarray:
+    """:math:`\\kappa N` at the parameters ``u``, shape ``(len(u), dim)`` (see the module doc).
+
+    Raises
+    ------
+    CurveError
+        Where the curve has zero speed (a cusp of the parametrisation).
+    """
+    _check_curve(curve)
+    x = _params(curve, u)
+    d1, d2 = _derivatives(curve, x)
+    s2 = np.einsum("ij,ij->i", d1, d1)
+    dot = np.einsum("ij,ij->i", d1, d2)
+    return (d2 * s2[:, None] - d1 * dot[:, None]) / (s2**2)[:, None]
+
+
+def curvature(curve: BSplineCurve, u) -> np.ndarray:
+    """Unsigned curvature :math:`\\kappa(u) \\ge 0` (plane or space curves)."""
+    return np.linalg.norm(curvature_vector(curve, u), axis=1)
+
+
+def signed_curvature(curve: BSplineCurve, u) -> np.ndarray:
+    """Signed curvature of a plane curve: :math:`(x'y'' - y'x'') / \\lVert r' \\rVert^3`.
+
+    A space curve whose poles all have the same ``z`` counts as a plane curve.
+    """
+    _check_curve(curve)
+    if curve.dim == 3:
+        z = curve.poles[:, 2]
+        if np.ptp(z) > 1e-12 * max(_extent(curve), 1e-300):
+            raise CurveError("signed curvature needs a plane curve (in the XY plane); use curvature()")
+    x = _params(curve, u)
+    d1, d2 = _derivatives(curve, x)
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    return cross / np.linalg.norm(d1[:, :2], axis=1) ** 3
+
+
+def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
+    """Arc length from the curve's start to each parameter of ``u`` (increasing).
+
+    Gauss-Legendre quadrature of :math:`\\lVert r' \\rVert` with ``order`` nodes on
+    each interval between consecutive values of ``u`` and the knots (exact to
+    rounding for polynomial speed of degree below ``2 * order``; the speed of a
+    B-spline is smooth inside its spans).
+    """
+    x = _params(curve, u)
+    if x.size and np.any(np.diff(x) < 0):
+        raise CurveError("arc_length takes increasing parameters")
+    a, b = curve.domain
+    br = np.union1d(np.union1d(x, np.unique(curve.knots)), [a])
+    br = br[(br >= a) & (br <= b)]
+    g, w = np.polynomial.legendre.leggauss(order)
+    lo, hi = br[:-1, None], br[1:, None]
+    nodes = ((lo + hi) / 2 + (hi - lo) / 2 * g).ravel()
+    weights = ((hi - lo) / 2 * w).ravel()
+    if nodes.size == 0:
+        return np.zeros(x.size)
+    speed = np.linalg.norm(np.asarray(curve(nodes, 1), dtype=float), axis=1)
+    pieces = (speed * weights).reshape(-1, order).sum(axis=1)
+    cum = np.r_[0.0, np.cumsum(pieces)]
+    return cum[np.searchsorted(br, x)]
+
+
+@dataclass(frozen=True, eq=False)
+class Comb:
+    """A curvature comb: teeth from ``base[i]`` to ``tips[i]``.
+
+    Attributes
+    ----------
+    params : ndarray (n,)
+        Curve parameters of the teeth (equally spaced in arc length).
+    base, tips : ndarray (n, dim)
+        Curve points and tooth ends :math:`r - s\\,\\kappa N`.
+    curvature : ndarray (n,)
+        :math:`\\kappa` (unsigned) at the teeth.
+    arc_length : ndarray (n,)
+        Arc length of each tooth's base from the curve's start.
+    scale : float
+        The scale :math:`s` used (length per unit curvature).
+    """
+
+    params: np.ndarray
+    base: np.ndarray
+    tips: np.ndarray
+    curvature: np.ndarray
+    arc_length: np.ndarray
+    scale: float
+
+
+def _arc_params(curve: BSplineCurve, n: int, dense: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` parameters equally spaced in arc length (inverse of a dense table)."""
+    a, b = curve.domain
+    grid = np.linspace(a, b, max(dense, n))
+    s = arc_length(curve, grid)
+    if s[-1] <= 0:
+        raise CurveError("the curve has zero length")
+    target = np.linspace(0.0, s[-1], n)
+    u = np.interp(target, s, grid)
+    for _ in range(NEWTON_STEPS):  # ds/du = |r'(u)|
+        speed = np.linalg.norm(np.asarray(curve(u, 1), dtype=float), axis=1)
+        step = np.divide(arc_length(curve, u) - target, speed, out=np.zeros_like(u), where=speed > 0)
+        u = np.maximum.accumulate(np.clip(u - step, a, b))
+    return u, target
+
+
+def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int = 2049) -> Comb:
+    """Curvature comb of ``curve`` with ``n_teeth`` teeth equally spaced in arc length.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Plane or space curve, polynomial or rational.
+    n_teeth : int
+        Number of teeth (2 .. :data:`MAX_TEETH`), both ends included.
+    scale : float
+        Tooth length per unit curvature (model units squared); see :func:`auto_scale`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from core.bspline import BSplineCurve
+    >>> w = np.sqrt(0.5)
+    >>> arc = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[2, 0], [2, 2], [0, 2]], [1, w, 1])
+    >>> c = comb(arc, 5, scale=1.0)
+    >>> np.allclose(c.curvature, 0.5), np.allclose(np.linalg.norm(c.tips, axis=1), 2.5)
+    (True, True)
+    """
+    _check_curve(curve)
+    try:
+        n = int(n_teeth)
+    except (TypeError, ValueError):
+        raise CurveError(f"the number of teeth must be an integer, got {n_teeth!r}") from None
+    if n != n_teeth or not (2 <= n <= MAX_TEETH):
+        raise CurveError(f"the number of teeth must be an integer in 2..{MAX_TEETH}, got {n_teeth!r}")
+    try:
+        s = float(scale)
+    except (TypeError, ValueError):
+        raise CurveError(f"the comb scale must be a number, got {scale!r}") from None
+    if not np.isfinite(s):
+        raise CurveError(f"the comb scale must be finite, got {scale!r}")
+    u, length = _arc_params(curve, n, dense)
+    kN = curvature_vector(curve, u)
+    base = np.asarray(curve(u), dtype=float)
+    return Comb(
+        params=u,
+        base=base,
+        tips=base - s * kN,
+        curvature=np.linalg.norm(kN, axis=1),
+        arc_length=length,
+        scale=s,
+    )
+
+
+def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
+    """Scale making the longest tooth :data:`AUTO_TOOTH_FRACTION` of the curves' extent.
+
+    Straight curves (no curvature anywhere) get scale 1.
+    """
+    if not curves:
+        raise CurveError("auto_scale needs at least one curve")
+    kmax = 0.0
+    lo = hi = None
+    for c in curves:
+        _check_curve(c)
+        a, b = c.domain
+        k = curvature(c, np.linspace(a, b, samples))
+        kmax = max(kmax, float(np.max(k)))
+        P = np.asarray(c(np.linspace(a, b, samples)))
+        lo = P.min(axis=0) if lo is None else np.minimum(lo, P.min(axis=0))
+        hi = P.max(axis=0) if hi is None else np.maximum(hi, P.max(axis=0))
+    extent = float(np.linalg.norm(hi - lo))
+    if kmax <= 0 or extent <= 0:
+        return 1.0
+    return AUTO_TOOTH_FRACTION * extent / kmax

@@ -1,0 +1,470 @@
+"""Headless editing state of the freehand sketching tool (thesis ch. 5).
+
+The thesis's interface (ch. 5, figure 5.1): the designer draws with a tablet
+pen; the stroke is fitted and filtered (4.5), feature points are proposed
+(4.6), the stroke is split there, and each piece can be simplified on its own
+at a fractional multiresolution level with C0 or C1 continuity to its
+neighbours (4.7, figures 5.12-5.14); tablet keys make the curve coarser or
+finer, "with the possibility of unlimited undo", and touch sliders set the
+level.  This module is that state, without any GUI, so that it can be tested:
+
+* :class:`StrokeModel` - one recorded stroke, analysed once: samples (with
+  times and pressure when given), closing of nearly closed strokes
+  (:func:`close_points`), :func:`core.segmentation.segment_stroke` (fit,
+  tremor filter, segmentation), the exact split (:func:`core.splitting.split_curve`)
+  and, per segment, the refit and its multiresolution decomposition (cached),
+  so that a slider step costs a constrained solve of a few poles.
+* :class:`StrokeState` - what the user chose for one stroke: the accepted
+  split parameters, a real level and a continuity (``"C0"``/``"C1"``) per
+  segment, and the last whole-stroke level.  Immutable.
+* :class:`SketchSession` - the strokes drawn while the command runs and an
+  undo/redo history of their states: every edit (new stroke, level, coarser,
+  finer, continuity, removed split point, deleted stroke) is one step;
+  undo and redo are unlimited.
+
+Smoothing a segment (same construction as :func:`core.splitting.smooth_segment`,
+cached): segment :math:`S_i` on :math:`[u_i, u_{i+1}]` is refitted onto a
+uniform level curve (:func:`core.smoothing.to_uniform_level`), decomposed, and
+taken at the real level :math:`L = j + t`:
+
+.. math::
+
+    f^{j+t} = (1 - t)\\,P^{j+1} c^j + t\\, c^{j+1},
+
+where :math:`c^j` are the L2-nearest level-:math:`j` poles whose end point
+(C0) and end derivative (C1) equal those of the *unsmoothed* neighbours at the
+joins (the split curve's own values, :math:`h^d S^{(d)}` on the segment's
+range scaled to [0, 1]).  Hence every join point is kept exactly, and where
+both segments beside a join are C1 their tangent vectors there are both the
+split curve's, so the join is tangent-continuous whatever levels are chosen.
+A join with a C0 segment on either side is only C0: that is how a corner
+becomes sharp.
+
+Whole-stroke level (interpretation): the thesis's slider moves "the
+resolution of the curve"; here it sets every segment of the stroke to the same
+real level, clipped to each segment's own finest level.  Coarser/finer move
+the selected segment's level (or the whole-stroke level) by :data:`LEVEL_STEP`.
+
+References
+----------
+L. Chieppa, thesis (2009), 4.5-4.7 and ch. 5.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import filterbank as fb
+from .bspline import BSplineCurve, CurveError, uniform_knots
+from .multires import Multiresolution, constrain_ends
+from .segmentation import Segmentation, segment_stroke
+from .smoothing import to_uniform_level
+from .splitting import split_curve
+
+__all__ = [
+    "StrokeModel",
+    "StrokeState",
+    "SketchSession",
+    "close_points",
+    "LEVEL_STEP",
+    "CLOSE_REL_TOL",
+    "CLOSE_RAMP",
+    "CONTINUITIES",
+    "DEFAULT_CONTINUITY",
+    "DEFAULT_LEVEL_DROP",
+]
+
+#: Coarser / finer move a level by this much (thesis: the tablet's left/right keys).
+LEVEL_STEP = 0.25
+#: A stroke whose end is closer to its start than this fraction of its length is closed.
+CLOSE_REL_TOL = 0.08
+#: Closing moves the samples of the last CLOSE_RAMP of the length, linearly in arc length.
+CLOSE_RAMP = 0.15
+CONTINUITIES = ("C0", "C1")
+DEFAULT_CONTINUITY = "C0"
+#: A new stroke's segments start this many levels below their finest level.
+DEFAULT_LEVEL_DROP = 1.0
+
+
+def close_points(points: Any, rel_tol: float = CLOSE_REL_TOL, ramp: float = CLOSE_RAMP) -> tuple[np.ndarray, bool]:
+    """Close a nearly closed stroke: ``(points, closed)``.
+
+    If the gap :math:`g = X_0 - X_{N-1}` is at most ``rel_tol`` times the
+    stroke's length :math:`\\ell`, each sample at arc length :math:`s_k` moves by
+    :math:`w_k g` with :math:`w_k = \\operatorname{clip}((s_k - (1 - \\rho)\\ell)
+    / (\\rho \\ell), 0, 1)`, :math:`\\rho` = ``ramp``: the last sample lands on
+    the first, the first :math:`1 - \\rho` of the stroke is untouched, and no
+    hook is added.  Otherwise the points come back unchanged.
+    """
+    X = np.array(points, dtype=float)
+    if X.ndim != 2 or X.shape[0] < 2:
+        return X, False
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    ell = float(s[-1])
+    gap = X[0] - X[-1]
+    g = float(np.linalg.norm(gap))
+    if ell <= 0 or g > rel_tol * ell:
+        return X, False
+    if g == 0.0:
+        return X, True
+    w = np.clip((s - (1.0 - ramp) * ell) / (ramp * ell), 0.0, 1.0)
+    X = X + w[:, None] * gap
+    X[-1] = X[0]
+    return X, True
+
+
+@dataclass(frozen=True)
+class StrokeState:
+    """The user's choices for one stroke (immutable; see the module doc)."""
+
+    params: tuple[float, ...]
+    levels: tuple[float, ...]
+    continuity: tuple[str, ...]
+    whole: float | None = None
+
+    @property
+    def n_segments(self) -> int:
+        return len(self.levels)
+
+
+class _Piece:
+    """One segment of a split: the exact piece, its refit's decomposition and caches."""
+
+    def __init__(self, seg: BSplineCurve):
+        self.segment = seg
+        fine, self.refit_deviation = to_uniform_level(seg.require_polynomial("segment smoothing"))
+        self.mr = Multiresolution.from_curve(fine)
+        self.finest = self.mr.finest
+        self._poles: dict[tuple[int, int], np.ndarray] = {}
+
+    def level_poles(self, j: int, r: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        key = (j, r)
+        if key not in self._poles:
+            self._poles[key] = constrain_ends(self.mr.levels[j], j, r, left, right)
+        return self._poles[key]
+
+
+class StrokeModel:
+    """One recorded stroke, analysed once (see the module doc).
+
+    Parameters
+    ----------
+    points : array_like (N, 2)
+        Pen positions in plane coordinates, drawing order.
+    times : array_like (N,), optional
+        Sample times (any unit; ms from the GUI); feed the segmentation's speed cue.
+    pressure : array_like (N,), optional
+        Pen pressure, kept with the stroke (not used by the numerics).
+    close_tol : float
+        See :func:`close_points`; 0 disables closing.
+    """
+
+    def __init__(self, points: Any, times: Any = None, pressure: Any = None, close_tol: float = CLOSE_REL_TOL,
+                 **segment_options: Any):
+        X = np.array(points, dtype=float)
+        if X.ndim != 2 or X.shape[1] != 2:
+            raise CurveError(f"a stroke takes plane points, shape (N, 2); got {X.shape}")
+        self.raw = X
+        self.times = None if times is None else np.array(times, dtype=float).ravel()
+        self.pressure = None if pressure is None else np.array(pressure, dtype=float).ravel()
+        for name, arr in (("times", self.times), ("pressure", self.pressure)):
+            if arr is not None and arr.shape[0] != X.shape[0]:
+                raise CurveError(f"{name} must have one value per point ({X.shape[0]}), got {arr.shape[0]}")
+        self.points, self.closed = close_points(X, close_tol) if close_tol > 0 else (X, False)
+        self.segmentation: Segmentation = segment_stroke(self.points, self.times, **segment_options)
+        self.curve: BSplineCurve = self.segmentation.curve
+        self.proposed: tuple[float, ...] = tuple(float(p) for p in self.segmentation.params)
+        self._pieces: dict[tuple[float, ...], list[_Piece]] = {}
+        self._smoothed: dict[tuple, BSplineCurve] = {}
+
+    # ------------------------------------------------------------ split
+    def pieces(self, params: Sequence[float]) -> list[_Piece]:
+        key = tuple(float(p) for p in params)
+        if key not in self._pieces:
+            self._pieces[key] = [_Piece(s) for s in split_curve(self.curve, list(key))]
+        return self._pieces[key]
+
+    def segments(self, params: Sequence[float]) -> list[BSplineCurve]:
+        """The exact pieces of the filtered curve between the split parameters."""
+        return [p.segment for p in self.pieces(params)]
+
+    def finest_levels(self, params: Sequence[float]) -> list[int]:
+        return [p.finest for p in self.pieces(params)]
+
+    def initial_state(self) -> StrokeState:
+        fin = self.finest_levels(self.proposed)
+        levels = tuple(float(max(0.0, f - DEFAULT_LEVEL_DROP)) for f in fin)
+        return StrokeState(self.proposed, levels, (DEFAULT_CONTINUITY,) * len(fin), None)
+
+    # -------------------------------------------------------- smoothing
+    def _conditions(self, segs: list[BSplineCurve], i: int, r: int) -> tuple[np.ndarray, np.ndarray]:
+        """End derivatives 0..r of segment ``i`` taken from its unsmoothed
+        neighbours (itself at the stroke's ends), scaled to its range as [0, 1]."""
+        seg = segs[i]
+        a, b = seg.domain
+        if i > 0:
+            nb = segs[i - 1]
+            left = [nb.poles[-1]] + [nb(nb.domain[1], d) for d in range(1, r + 1)]
+        else:
+            left = [seg.poles[0]] + [seg(a, d) for d in range(1, r + 1)]
+        if i + 1 < len(segs):
+            nb = segs[i + 1]
+            right = [nb.poles[0]] + [nb(nb.domain[0], d) for d in range(1, r + 1)]
+        else:
+            right = [seg.poles[-1]] + [seg(b, d) for d in range(1, r + 1)]
+        scale = (b - a) ** np.arange(r + 1)[:, None]
+        return scale * np.array(left, dtype=float), scale * np.array(right, dtype=float)
+
+    def smoothed_segment(self, params: Sequence[float], i: int, level: float, continuity: str) -> BSplineCurve:
+        """Segment ``i`` at the real ``level`` with ``continuity`` (module doc)."""
+        key = (tuple(params), int(i), float(level), str(continuity))
+        hit = self._smoothed.get(key)
+        if hit is not None:
+            return hit
+        pieces = self.pieces(params)
+        piece = pieces[i]
+        if continuity not in CONTINUITIES:
+            raise CurveError(f"continuity must be one of {', '.join(CONTINUITIES)}, got {continuity!r}")
+        L = float(level)
+        if not (math.isfinite(L) and 0.0 <= L <= piece.finest):
+            raise CurveError(f"level must be in [0, {piece.finest}] for segment {i + 1}, got {level!r}")
+        r = CONTINUITIES.index(continuity)
+        segs = [p.segment for p in pieces]
+        left, right = self._conditions(segs, i, r)
+        j = math.floor(L)
+        t = L - j
+        cj = piece.level_poles(j, r, left, right)
+        if t == 0.0:
+            k, poles = j, np.array(cj)
+        else:
+            cj1 = piece.level_poles(j + 1, r, left, right)
+            k, poles = j + 1, (1.0 - t) * (fb.refinement_matrix(j + 1) @ cj) + t * cj1
+        poles[0], poles[-1] = left[0], right[0]  # the joins exactly
+        a, b = piece.segment.domain
+        out = BSplineCurve.construct_fast(3, uniform_knots(2**k, 3, a, b), poles)
+        if len(self._smoothed) > 4096:
+            self._smoothed.clear()
+        self._smoothed[key] = out
+        return out
+
+    def curves(self, state: StrokeState) -> list[BSplineCurve]:
+        """The stroke's segments as the state has them."""
+        return [self.smoothed_segment(state.params, i, L, c)
+                for i, (L, c) in enumerate(zip(state.levels, state.continuity))]
+
+    def tangent_joins(self, state: StrokeState) -> list[bool]:
+        """For each interior join: True where both segments beside it are C1."""
+        c = state.continuity
+        return [c[k] == "C1" and c[k + 1] == "C1" for k in range(len(c) - 1)]
+
+    def with_params(self, state: StrokeState, params: Sequence[float]) -> StrokeState:
+        """A state on new split parameters; segments that survive unchanged
+        (same end parameters) keep their level and continuity."""
+        params = tuple(sorted(float(p) for p in params))
+        a, b = self.curve.domain
+        old = list(zip(np.r_[a, state.params], np.r_[state.params, b]))
+        new = list(zip(np.r_[a, params], np.r_[params, b]))
+        fin = self.finest_levels(params)
+        levels, conts = [], []
+        for (lo, hi), f in zip(new, fin):
+            match = [k for k, (p, q) in enumerate(old) if p == lo and q == hi]
+            if match:
+                levels.append(min(state.levels[match[0]], float(f)))
+                conts.append(state.continuity[match[0]])
+            else:
+                levels.append(float(max(0.0, f - DEFAULT_LEVEL_DROP)))
+                conts.append(DEFAULT_CONTINUITY)
+        return StrokeState(params, tuple(levels), tuple(conts), state.whole)
+
+
+class SketchSession:
+    """The strokes of one run of the sketch command and their undo history.
+
+    The history holds snapshots ``(models, states)``; each edit pushes one,
+    :meth:`undo` / :meth:`redo` move along it (unlimited), and an edit after an
+    undo drops the redo branch.  Methods naming a segment take ``segment=None``
+    for the whole stroke.
+    """
+
+    def __init__(self, **stroke_options: Any):
+        self.stroke_options = stroke_options
+        self._history: list[tuple[tuple[StrokeModel, ...], tuple[StrokeState, ...]]] = [((), ())]
+        self._pos = 0
+
+    # ------------------------------------------------------------ state
+    @property
+    def models(self) -> tuple[StrokeModel, ...]:
+        return self._history[self._pos][0]
+
+    @property
+    def states(self) -> tuple[StrokeState, ...]:
+        return self._history[self._pos][1]
+
+    @property
+    def n_strokes(self) -> int:
+        return len(self.models)
+
+    def state(self, stroke: int) -> StrokeState:
+        return self.states[self._stroke(stroke)]
+
+    def model(self, stroke: int) -> StrokeModel:
+        return self.models[self._stroke(stroke)]
+
+    def _stroke(self, k: int) -> int:
+        if not (isinstance(k, (int, np.integer)) and 0 <= k < self.n_strokes):
+            raise CurveError(f"stroke index must be in 0..{self.n_strokes - 1}, got {k!r}")
+        return int(k)
+
+    def _push(self, models: tuple, states: tuple) -> None:
+        del self._history[self._pos + 1:]
+        self._history.append((tuple(models), tuple(states)))
+        self._pos += 1
+
+    def _set(self, k: int, new: StrokeState) -> None:
+        states = list(self.states)
+        if states[k] == new:
+            return
+        states[k] = new
+        self._push(self.models, tuple(states))
+
+    @property
+    def can_undo(self) -> bool:
+        return self._pos > 0
+
+    @property
+    def can_redo(self) -> bool:
+        return self._pos + 1 < len(self._history)
+
+    @property
+    def history_length(self) -> int:
+        """Number of edits since the session started (undone ones included until overwritten)."""
+        return len(self._history) - 1
+
+    def undo(self) -> bool:
+        if not self.can_undo:
+            return False
+        self._pos -= 1
+        return True
+
+    def redo(self) -> bool:
+        if not self.can_redo:
+            return False
+        self._pos += 1
+        return True
+
+    # ------------------------------------------------------------ edits
+    def add_stroke(self, points: Any, times: Any = None, pressure: Any = None) -> int:
+        """Analyse a new stroke and add it (one undo step); returns its index.
+        A stroke that cannot be analysed raises CurveError and adds nothing."""
+        model = StrokeModel(points, times, pressure, **self.stroke_options)
+        self._push(self.models + (model,), self.states + (model.initial_state(),))
+        return self.n_strokes - 1
+
+    def delete_stroke(self, stroke: int) -> None:
+        k = self._stroke(stroke)
+        self._push(self.models[:k] + self.models[k + 1:], self.states[:k] + self.states[k + 1:])
+
+    def _segment(self, st: StrokeState, segment: int | None) -> int | None:
+        if segment is None:
+            return None
+        if not (isinstance(segment, (int, np.integer)) and 0 <= segment < st.n_segments):
+            raise CurveError(f"segment index must be in 0..{st.n_segments - 1}, got {segment!r}")
+        return int(segment)
+
+    def finest(self, stroke: int, segment: int | None = None) -> float:
+        """Top of the level slider: the segment's finest level, or the largest over the stroke."""
+        k = self._stroke(stroke)
+        st = self.states[k]
+        fin = self.models[k].finest_levels(st.params)
+        i = self._segment(st, segment)
+        return float(max(fin) if i is None else fin[i])
+
+    def level(self, stroke: int, segment: int | None = None) -> float:
+        """The segment's level, or the whole-stroke level (its last value, else the largest)."""
+        st = self.state(stroke)
+        i = self._segment(st, segment)
+        if i is not None:
+            return st.levels[i]
+        return st.whole if st.whole is not None else max(st.levels)
+
+    def set_level(self, stroke: int, segment: int | None, level: float) -> None:
+        """Set one segment's real level, or (``segment=None``) every segment's,
+        clipped to each segment's finest level.  Levels are clipped to the range."""
+        k = self._stroke(stroke)
+        st = self.states[k]
+        i = self._segment(st, segment)
+        try:
+            L = float(level)
+        except (TypeError, ValueError):
+            raise CurveError(f"level must be a number, got {level!r}") from None
+        if not math.isfinite(L):
+            raise CurveError(f"level must be finite, got {level!r}")
+        fin = self.models[k].finest_levels(st.params)
+        L = round(L, 9)
+        if i is None:
+            L = min(max(L, 0.0), float(max(fin)))
+            new = replace(st, levels=tuple(min(L, float(f)) for f in fin), whole=L)
+        else:
+            levels = list(st.levels)
+            levels[i] = min(max(L, 0.0), float(fin[i]))
+            new = replace(st, levels=tuple(levels))
+        self._set(k, new)
+
+    def coarser(self, stroke: int, segment: int | None = None, step: float = LEVEL_STEP) -> None:
+        self.set_level(stroke, segment, self.level(stroke, segment) - step)
+
+    def finer(self, stroke: int, segment: int | None = None, step: float = LEVEL_STEP) -> None:
+        self.set_level(stroke, segment, self.level(stroke, segment) + step)
+
+    def set_continuity(self, stroke: int, segment: int | None, continuity: str) -> None:
+        """C0 or C1 for one segment or (``None``) every segment of the stroke."""
+        if continuity not in CONTINUITIES:
+            raise CurveError(f"continuity must be one of {', '.join(CONTINUITIES)}, got {continuity!r}")
+        k = self._stroke(stroke)
+        st = self.states[k]
+        i = self._segment(st, segment)
+        conts = list(st.continuity)
+        for m in (range(len(conts)) if i is None else [i]):
+            conts[m] = continuity
+        self._set(k, replace(st, continuity=tuple(conts)))
+
+    def remove_point(self, stroke: int, index: int) -> None:
+        """Reject split point ``index`` (0-based, in parameter order): its two segments merge."""
+        k = self._stroke(stroke)
+        st = self.states[k]
+        if not (isinstance(index, (int, np.integer)) and 0 <= index < len(st.params)):
+            raise CurveError(f"split point index must be in 0..{len(st.params) - 1}, got {index!r}")
+        params = st.params[:index] + st.params[index + 1:]
+        self._set(k, self.models[k].with_params(st, params))
+
+    def restore_points(self, stroke: int) -> None:
+        """Back to the proposed split points."""
+        k = self._stroke(stroke)
+        self._set(k, self.models[k].with_params(self.states[k], self.models[k].proposed))
+
+    # ---------------------------------------------------------- results
+    def curves(self, stroke: int) -> list[BSplineCurve]:
+        k = self._stroke(stroke)
+        return self.models[k].curves(self.states[k])
+
+    def tangent_joins(self, stroke: int) -> list[bool]:
+        k = self._stroke(stroke)
+        return self.models[k].tangent_joins(self.states[k])
+
+    def closed(self, stroke: int) -> bool:
+        return self.model(stroke).closed
+
+    def split_points(self, stroke: int) -> np.ndarray:
+        st = self.state(stroke)
+        c = self.model(stroke).curve
+        return c(np.array(st.params)) if st.params else np.zeros((0, 2))
+
+    def describe(self, stroke: int, segment: int) -> str:
+        st = self.state(stroke)
+        fin = self.model(stroke).finest_levels(st.params)
+        n = self.curves(stroke)[segment].n_poles
+        return f"segment {segment + 1}: level {st.levels[segment]:.2f}/{fin[segment]}, {st.continuity[segment]}, {n} poles"

@@ -1,0 +1,162 @@
+"""Remove knots: a curve with fewer poles, by count or within a tolerance (thesis 2.6).
+
+``make_remove_knots(source, count=N | tolerance=T, method=..., continuity=...)``
+creates a ``Part::FeaturePython`` whose ``Shape`` is
+:func:`core.knot_removal.remove_knots` of the source curve (joined into one
+B-spline by :mod:`.sources`):
+
+* by count - ``Count`` knot copies removed, one pole each, every step the
+  candidate with the smallest deviation;
+* by tolerance - as many as keep the two-sided distance between the source and
+  the result at most ``Tolerance`` (greedy; see the core module);
+
+``Method``: ``standard`` (Tiller's local removal), ``lsq`` (the L2-best curve
+on the reduced knots, always fitted to the original), ``optimal`` (the
+thesis's removal on :math:`C''` with the knots re-placed), ``auto`` (every
+available step, the best one kept).  ``Continuity``: the ends keep their
+points (C0) or also their tangents (C1).  The result's ``MaxDeviation`` is the
+core's certified two-sided distance (never below the true one).
+
+References
+----------
+L. Chieppa, thesis (2009), 2.6; W. Tiller, CAD 24 (1992) 445-453.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
+
+__all__ = ["make_remove_knots", "RemoveKnotsFeature", "run_removal", "MODES", "METHODS", "CONTINUITIES"]
+
+MODES = ("count", "tolerance")
+METHODS = ("auto", "standard", "lsq", "optimal")
+CONTINUITIES = ("C0", "C1")
+
+
+def _choice(value: Any, choices: tuple, what: str) -> str:
+    from core.bspline import CurveError
+
+    for c in choices:
+        if str(value).strip().lower() == c.lower():
+            return c
+    raise CurveError(f"{what} must be one of {', '.join(choices)}; got {value!r}")
+
+
+def run_removal(curve, mode: str, count: int, tolerance: float, method: str, continuity: str):
+    """:func:`core.knot_removal.remove_knots` with the feature's settings; the
+    :class:`~core.knot_removal.KnotRemovalResult`."""
+    from core.bspline import CurveError
+    from core.knot_removal import remove_knots
+
+    mode = _choice(mode, MODES, "mode")
+    method = _choice(method, METHODS, "method")
+    continuity = _choice(continuity, CONTINUITIES, "continuity")
+    if mode == "count":
+        if isinstance(count, bool) or int(count) != count or count < 0:
+            raise CurveError(f"count must be an integer >= 0, got {count!r}")
+        return remove_knots(curve, count=int(count), method=method, continuity=continuity)
+    t = float(tolerance)
+    if not (math.isfinite(t) and t > 0):
+        raise CurveError(f"the tolerance must be a distance > 0, got {tolerance!r}")
+    return remove_knots(curve, tol=t, method=method, continuity=continuity)
+
+
+def make_remove_knots(source: Any, count: int | None = None, tolerance: float | None = None,
+                      method: str = "auto", continuity: str = "C0", doc=None, name: str = "RemoveKnots"):
+    """Create a Remove knots object (not recomputed; call ``doc.recompute()``).
+
+    Parameters
+    ----------
+    source
+        A document object, ``(obj, "Edge1")``, ``(obj, [...])`` or a list of these.
+    count : int, optional
+        Knot copies to remove; or
+    tolerance : float, optional
+        Largest distance (mm) the curve may move.  Exactly one of the two.
+    method : {"auto", "standard", "lsq", "optimal"}
+    continuity : {"C0", "C1"}
+
+    Raises
+    ------
+    CurveError
+        Bad source or settings (checked by running the removal once);
+        nothing is added then.
+    """
+    from core.bspline import CurveError
+
+    from .sources import resolve_curve
+
+    if (count is None) == (tolerance is None):
+        raise CurveError("give exactly one of count (knots to remove) and tolerance (a distance)")
+    links = normalise_links(source)
+    curve = resolve_curve(links, what="Remove knots").curve
+    mode = "count" if count is not None else "tolerance"
+    method = _choice(method, METHODS, "method")
+    continuity = _choice(continuity, CONTINUITIES, "continuity")
+    run_removal(curve, mode, 0 if count is None else count, 0.0 if tolerance is None else tolerance,
+                method, continuity)  # validates everything before the object exists
+    obj = new_feature(doc, name, RemoveKnotsFeature, None)
+    obj.Source = link_value(links)
+    obj.Mode = mode
+    if count is not None:
+        obj.Count = int(count)
+    else:
+        obj.Tolerance = float(tolerance)
+    obj.Method = method
+    obj.Continuity = continuity
+    from .segment import attach_view
+
+    attach_view(obj, "ViewProviderRemoveKnots")
+    return obj
+
+
+def _enum(obj, name: str, doc: str, choices: tuple, default: str) -> None:
+    if name not in obj.PropertiesList:
+        obj.addProperty("App::PropertyEnumeration", name, INPUT_GROUP, doc)
+        setattr(obj, name, list(choices))
+        setattr(obj, name, default)
+
+
+class RemoveKnotsFeature(FeatureProxy):
+    """Proxy of a Remove knots object (path kept stable: saved documents name it)."""
+
+    TYPE = "Sketchwb::RemoveKnots"
+
+    def setup_properties(self, obj) -> None:
+        add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
+                     "Edges meeting end to end, or a wire: the curve to simplify")
+        _enum(obj, "Mode", "Remove Count knots, or as many as Tolerance allows", MODES, "tolerance")
+        add_property(obj, "App::PropertyInteger", "Count", INPUT_GROUP, "Knot copies to remove (Mode count)", 1)
+        add_property(obj, "App::PropertyLength", "Tolerance", INPUT_GROUP,
+                     "Largest distance the curve may move (Mode tolerance)", 0.1)
+        _enum(obj, "Method", "Removal step: auto (best of all), standard (Tiller), lsq (least squares), "
+              "optimal (thesis 2.6)", METHODS, "auto")
+        _enum(obj, "Continuity", "The ends keep their points (C0) or also their tangents (C1)", CONTINUITIES, "C0")
+        add_property(obj, "App::PropertyInteger", "PolesBefore", RESULT_GROUP, "Poles of the source curve",
+                     read_only=True)
+        add_property(obj, "App::PropertyInteger", "PolesAfter", RESULT_GROUP, "Poles of the result",
+                     read_only=True)
+        add_property(obj, "App::PropertyLength", "MaxDeviation", RESULT_GROUP,
+                     "Two-sided distance between the source and the result (certified upper bound)",
+                     read_only=True)
+        add_property(obj, "App::PropertyString", "UsedMethod", RESULT_GROUP,
+                     "Which step made the final curve (+moved: knots moved)", read_only=True)
+        add_property(obj, "App::PropertyString", "SourceConversion", RESULT_GROUP,
+                     "How the source edges became one B-spline", read_only=True)
+
+    def execute(self, obj) -> None:
+        from .. import part_bridge as pb
+        from .sources import resolve_curve
+
+        src = resolve_curve(obj.Source, what="Remove knots")
+        res = run_removal(src.curve, obj.Mode, obj.Count, float(obj.Tolerance), obj.Method, obj.Continuity)
+        obj.Shape = pb.to_part_edge(res.curve)
+        obj.PolesBefore = int(res.poles_before)
+        obj.PolesAfter = int(res.poles_after)
+        obj.MaxDeviation = float(res.max_deviation)
+        obj.UsedMethod = str(res.method)
+        obj.SourceConversion = src.conversion.describe()
+        self.stamp(obj)

@@ -1,0 +1,301 @@
+"""Segment: a curve cut at its feature points, one edge per segment (thesis 4.6).
+
+``make_segment(source, accepted=None, method=..., threshold=None)`` creates a
+``Part::FeaturePython`` whose ``Shape`` is a wire of ``k + 1`` edges, the
+source curve cut exactly at the ``k`` accepted parameters
+(:func:`core.splitting.split_curve`: Boehm knot insertion up to multiplicity
+``p``, so segment ``i`` *is* the source on :math:`[u_i, u_{i+1}]`).
+
+Properties
+----------
+Source
+    The curve (any source :func:`.sources.resolve_curve` accepts).
+Method, Threshold
+    The proposal rule (:func:`core.segmentation.segment`: ``multiscale``, the
+    turning excess in half turns, default 40 degrees = 0.222; ``thesis``, the
+    threshold ``tr`` on the normalised distance graph); ``Threshold < 0`` is
+    the method's own default.
+AcceptedParameters
+    The split parameters actually applied, in the source curve's domain: the
+    user's edited list (points removed from the proposal, or added).  A
+    recompute re-applies them to the current source, so the edits survive a
+    changed source.  A parameter outside the new source's range fails the
+    recompute with a message.
+FollowProposal
+    When true, every recompute replaces ``AcceptedParameters`` by the current
+    proposal (what ``make_segment`` does when no list is given).
+ProposedParameters, SplitPoints (results)
+    The proposal of the last recompute, and the 3-D points at the accepted
+    parameters.
+
+Plane curves in 3-D are segmented in coordinates of their own plane (a rigid
+map: parameters, distances and angles are unchanged); curves that leave their
+plane are refused.
+
+References
+----------
+L. Chieppa, thesis (2009), 4.6 and ch. 5.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
+
+__all__ = ["make_segment", "SegmentFeature", "SegmentSession", "plane_curve", "segment_curve", "split_shape",
+           "attach_view", "METHODS", "PLANE_REL_TOL"]
+
+METHODS = ("multiscale", "thesis")
+#: A 3-D curve is plane when its poles leave their best plane by at most this fraction of its size.
+PLANE_REL_TOL = 1e-9
+
+
+def plane_curve(curve):
+    """``curve`` in coordinates of its own plane (2-D poles), by a rigid map.
+
+    A 2-D curve is returned as is.  The plane is the least-squares plane of
+    the poles (SVD); the curve lies in it when every pole does (convex hull).
+
+    Raises
+    ------
+    CurveError
+        The poles leave the plane by more than :data:`PLANE_REL_TOL` of the extent.
+    """
+    import numpy as np
+
+    from core.bspline import BSplineCurve, CurveError
+
+    if curve.dim == 2:
+        return curve
+    P = np.asarray(curve.poles, dtype=float)
+    centre = P.mean(axis=0)
+    _, _, vt = np.linalg.svd(P - centre, full_matrices=True)
+    off = float(np.abs((P - centre) @ vt[2]).max())
+    extent = float(np.ptp(P, axis=0).max()) or 1.0
+    if off > PLANE_REL_TOL * extent:
+        raise CurveError(
+            f"segmentation works on plane curves; this curve leaves its best plane by {off:.3g} mm "
+            f"({off / extent:.2g} of its size)"
+        )
+    return BSplineCurve(curve.degree, curve.knots, np.array((P - centre) @ vt[:2].T), curve.weights)
+
+
+def _method(method: str) -> str:
+    from core.bspline import CurveError
+
+    key = str(method).strip().lower()
+    if key not in METHODS:
+        raise CurveError(f"unknown segmentation method {method!r}; choose one of {', '.join(METHODS)}")
+    return key
+
+
+def segment_curve(curve, method: str = "multiscale", threshold: float | None = None):
+    """:func:`core.segmentation.segment` on the curve's own plane; the
+    :class:`~core.segmentation.Segmentation` (its ``params`` in ``curve``'s domain)."""
+    from core.segmentation import segment
+
+    return segment(plane_curve(curve), _method(method), threshold)
+
+
+def _check_accepted(curve, params: Sequence[float]):
+    import numpy as np
+
+    from core.bspline import CurveError
+
+    try:
+        u = np.array([float(x) for x in params], dtype=float)
+    except (TypeError, ValueError):
+        raise CurveError(f"accepted parameters must be numbers, got {params!r}") from None
+    if not np.all(np.isfinite(u)):
+        raise CurveError("accepted parameters must be finite numbers")
+    a, b = curve.domain
+    bad = u[(u <= a) | (u >= b)]
+    if bad.size:
+        raise CurveError(
+            f"accepted parameter {bad[0]:g} is not inside the source curve's range ({a:g}, {b:g}); "
+            "edit AcceptedParameters (or set FollowProposal)"
+        )
+    return np.unique(u)
+
+
+def split_shape(curve, params: Sequence[float]):
+    """``(wire, segments)``: the exact pieces of ``curve`` at ``params`` and
+    their Part edges in one wire (edges in curve order)."""
+    import Part
+
+    from core.splitting import split_curve
+
+    from .. import part_bridge as pb
+
+    segs = split_curve(curve, list(params)) if len(params) else [curve]
+    edges = [pb.to_part_edge(s) for s in segs]
+    return (Part.Wire(edges) if len(edges) > 1 else edges[0]), segs
+
+
+def make_segment(source: Any, accepted: Sequence[float] | None = None, method: str = "multiscale",
+                 threshold: float | None = None, doc=None, name: str = "Segment"):
+    """Create a Segment object (not recomputed; call ``doc.recompute()``).
+
+    Parameters
+    ----------
+    source
+        A document object, ``(obj, "Edge1")``, ``(obj, [...])`` or a list of these.
+    accepted : sequence of float, optional
+        Split parameters (in the source curve's domain); default: the
+        proposal, followed on every recompute (``FollowProposal``).
+    method : {"multiscale", "thesis"}
+    threshold : float, optional
+        The method's threshold (see the module doc); default the method's own.
+
+    Raises
+    ------
+    CurveError
+        A source that is not one plane curve, an unknown method, a bad
+        threshold or parameters outside the curve.  Nothing is added then.
+    """
+    from core.bspline import CurveError
+
+    from .sources import resolve_curve
+
+    links = normalise_links(source)
+    curve = resolve_curve(links, what="Segment").curve
+    m = _method(method)
+    thr = -1.0
+    if threshold is not None:
+        try:
+            thr = float(threshold)
+        except (TypeError, ValueError):
+            raise CurveError(f"threshold must be a number, got {threshold!r}") from None
+    seg = segment_curve(curve, m, None if threshold is None else thr)  # validates the threshold too
+    follow = accepted is None
+    params = seg.params if follow else _check_accepted(curve, accepted)
+    obj = new_feature(doc, name, SegmentFeature, None)
+    obj.Source = link_value(links)
+    obj.Method = m
+    obj.Threshold = thr
+    obj.AcceptedParameters = [float(x) for x in params]
+    obj.FollowProposal = bool(follow)
+    attach_view(obj, "ViewProviderSegment")
+    return obj
+
+
+def attach_view(obj, name: str) -> None:
+    """With the GUI up, give ``obj`` the view provider ``name`` of
+    :mod:`freecad_sketchwb.gui.view_providers_more` (``base.new_feature`` only
+    looks in :mod:`freecad_sketchwb.gui.view_providers`)."""
+    import FreeCAD
+
+    if FreeCAD.GuiUp:
+        from freecad_sketchwb.gui import view_providers_more
+
+        getattr(view_providers_more, name)(obj.ViewObject)
+
+
+class SegmentFeature(FeatureProxy):
+    """Proxy of a Segment object (path kept stable: saved documents name it)."""
+
+    TYPE = "Sketchwb::Segment"
+
+    def setup_properties(self, obj) -> None:
+        add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
+                     "The plane curve to cut at its feature points")
+        if "Method" not in obj.PropertiesList:
+            obj.addProperty("App::PropertyEnumeration", "Method", INPUT_GROUP,
+                            "Proposal rule: multiscale turning excess, or the thesis's distance graph (4.6)")
+            obj.Method = list(METHODS)
+            obj.Method = METHODS[0]
+        add_property(obj, "App::PropertyFloat", "Threshold", INPUT_GROUP,
+                     "Proposal threshold (multiscale: turning excess in half turns; thesis: tr on the "
+                     "normalised distance graph); -1: the method's default", -1.0)
+        add_property(obj, "App::PropertyFloatList", "AcceptedParameters", INPUT_GROUP,
+                     "Split parameters applied (source curve parameters): the user's edited list")
+        add_property(obj, "App::PropertyBool", "FollowProposal", INPUT_GROUP,
+                     "Replace AcceptedParameters by the proposal on every recompute", False)
+        add_property(obj, "App::PropertyFloatList", "ProposedParameters", RESULT_GROUP,
+                     "Feature points the method proposes on the current source", read_only=True)
+        add_property(obj, "App::PropertyVectorList", "SplitPoints", RESULT_GROUP,
+                     "The points where the curve is cut", read_only=True)
+        add_property(obj, "App::PropertyInteger", "SegmentCount", RESULT_GROUP, "Edges of the result",
+                     read_only=True)
+        add_property(obj, "App::PropertyString", "SourceConversion", RESULT_GROUP,
+                     "How the source edges became one B-spline", read_only=True)
+
+    def execute(self, obj) -> None:
+        from .. import part_bridge as pb
+        from .sources import resolve_curve
+
+        src = resolve_curve(obj.Source, what="Segment")
+        thr = None if obj.Threshold < 0 else float(obj.Threshold)
+        seg = segment_curve(src.curve, obj.Method, thr)
+        proposed = [float(x) for x in seg.params]
+        if obj.FollowProposal:
+            if list(obj.AcceptedParameters) != proposed:
+                obj.AcceptedParameters = proposed
+        params = _check_accepted(src.curve, obj.AcceptedParameters)
+        shape, segs = split_shape(src.curve, params)
+        obj.Shape = shape
+        obj.ProposedParameters = proposed
+        obj.SplitPoints = pb.vector_list(src.curve(params)) if len(params) else []
+        obj.SegmentCount = len(segs)
+        obj.SourceConversion = src.conversion.describe()
+        self.stamp(obj)
+
+
+class SegmentSession:
+    """The Segment panel's model: the source curve, proposals per (method, threshold).
+
+    ``propose(method, threshold)`` runs the segmentation (cached); the
+    returned parameters are in the source curve's domain and ``points(u)``
+    gives their 3-D positions.
+    """
+
+    def __init__(self, links: Any):
+        from .sources import resolve_curve
+
+        resolved = resolve_curve(normalise_links(links), what="Segment")
+        self.curve = resolved.curve
+        self.description = resolved.description
+        self.conversion = resolved.conversion
+        self.plane = plane_curve(self.curve)  # refuses curves that are not plane, before the panel opens
+        self._cache: dict = {}
+
+    def propose(self, method: str, threshold: float | None):
+        key = (_method(method), None if threshold is None else round(float(threshold), 9))
+        if key not in self._cache:
+            from core.segmentation import segment
+
+            if len(self._cache) > 256:
+                self._cache.clear()
+            self._cache[key] = segment(self.plane, key[0], key[1])
+        return self._cache[key]
+
+    def points(self, params):
+        import numpy as np
+
+        P = self.curve(np.asarray(params, dtype=float)) if len(params) else np.zeros((0, self.curve.dim))
+        if P.shape[1] == 2:
+            P = np.c_[P, np.zeros(P.shape[0])]
+        return P
+
+    def ring_radius(self, fraction: float) -> float:
+        """``fraction`` of the diagonal of the curve's bounding box (marker rings)."""
+        import numpy as np
+
+        P = self.display(257)
+        return float(fraction * np.linalg.norm(np.ptp(P, axis=0)))
+
+    def basis(self):
+        """``(2, 3)`` orthonormal basis of the curve's plane (XY for a plane curve in z = 0)."""
+        import numpy as np
+
+        if self.curve.dim == 2:
+            return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        P = np.asarray(self.curve.poles, dtype=float)
+        _, _, vt = np.linalg.svd(P - P.mean(axis=0))
+        return vt[:2]
+
+    def display(self, n: int = 1025):
+        import numpy as np
+
+        return self.points(np.linspace(*self.curve.domain, n))

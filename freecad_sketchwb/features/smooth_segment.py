@@ -1,0 +1,294 @@
+"""Smooth segment: one segment of a chain smoothed, its joins kept C0 or C1 (thesis 4.7, ch. 5).
+
+``make_smooth_segment((obj, "EdgeK"), level, continuity)`` creates a
+``Part::FeaturePython`` whose ``Shape`` is the chain of ``obj`` (a Segment
+result, a wire, any shape whose edges meet end to end) with edge ``K``
+replaced by :func:`core.splitting.smooth_segment` of it: its refit onto a
+uniform cubic, at the real level ``L = j + t``,
+:math:`f^{j+t} = (1 - t) P^{j+1} c^j + t c^{j+1}` (thesis 4.5), where the
+level poles :math:`c^j` are the L2-nearest ones meeting the *neighbours'*
+join conditions (thesis 4.7):
+
+* ``C0`` - the segment starts at the previous edge's end point and ends at
+  the next edge's start point (exactly: they are its end poles);
+* ``C1`` - also its derivative at each join equals the neighbour's
+  derivative there, in the chain's common parametrisation (same tangent
+  direction and speed).
+
+At an end of the chain (no neighbour) the segment keeps its own end point
+(and derivative).  ``none`` is refused: a smoothed segment must stay joined.
+
+The chain: the edges of ``obj``'s shape ordered end to end
+(:func:`freecad_sketchwb.part_bridge.chain_edges`); when they do not form one
+chain, the selected edge with the edges touching its two ends.  Each edge is
+converted exactly (:func:`~freecad_sketchwb.part_bridge.convert_edge`) and
+shifted in parameter (not scaled: derivatives unchanged) so that the ranges
+follow each other, as :func:`core.splitting.split_curve` leaves them; the
+pieces of a Segment result need no shift.  The result's edges carry these
+ranges.
+
+References
+----------
+L. Chieppa, thesis (2009), 4.5, 4.7 and ch. 5 (figures 5.12-5.14).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
+
+__all__ = ["make_smooth_segment", "SmoothSegmentFeature", "SmoothSegmentSession", "SegmentChain",
+           "segment_chain", "CONTINUITIES", "SELECT_SEGMENT"]
+
+CONTINUITIES = ("C0", "C1")
+SELECT_SEGMENT = ("select one edge of a Segment result (or of a wire / a shape whose edges meet end to end): "
+                  "the segment to smooth")
+
+
+@dataclass(frozen=True)
+class SegmentChain:
+    """The selected segment in its chain: core curves on consecutive ranges."""
+
+    segments: tuple
+    index: int
+    description: str
+
+
+def _edge_index(sub: str, n: int) -> int:
+    from core.bspline import CurveError
+
+    if not sub.startswith("Edge") or not sub[4:].isdigit():
+        raise CurveError(f"{sub} is not an edge; {SELECT_SEGMENT}")
+    k = int(sub[4:]) - 1
+    if not 0 <= k < n:
+        raise CurveError(f"{sub} does not exist (the shape has {n} edges)")
+    return k
+
+
+def _touching(edges: list, k: int) -> list:
+    """The selected edge with at most one edge touching each of its ends."""
+    import numpy as np
+
+    from .. import part_bridge as pb
+
+    e = edges[k]
+    tol = max(pb.ABS_TOL, pb.GAP_REL_TOL * float(e.Length))
+    ends = [np.array(v.Point) for v in (e.firstVertex(), e.lastVertex())]
+    picked = [e]
+    for end in ends:
+        for j, other in enumerate(edges):
+            if j == k or any(other is p for p in picked):
+                continue
+            pts = [np.array(v.Point) for v in (other.firstVertex(), other.lastVertex())]
+            if min(float(np.linalg.norm(p - end)) for p in pts) <= tol:
+                picked.append(other)
+                break
+    return picked
+
+
+def segment_chain(source: Any) -> SegmentChain:
+    """The chain of the selected edge (module doc).
+
+    Raises
+    ------
+    CurveError
+        Not exactly one edge selected, an edge that cannot be converted, a
+        chain whose pieces do not meet.
+    """
+    import numpy as np
+    import Part
+
+    from core.bspline import BSplineCurve, CurveError
+
+    from .. import part_bridge as pb
+    from .base import links_text
+
+    links = normalise_links(source)
+    subs = [(o, s) for o, ss in links for s in ss] if links else []
+    if len(links) != 1 or len(subs) != 1:
+        raise CurveError(f"{len(subs) or len(links)} elements selected; {SELECT_SEGMENT}")
+    obj, sub = subs[0]
+    try:
+        shape = Part.getShape(obj)
+    except Exception as err:  # Part raises plain exceptions
+        raise CurveError(f"{obj.Label} cannot be read: {err}") from err
+    edges = list(shape.Edges)
+    k = _edge_index(sub, len(edges))
+    try:
+        chain = pb.chain_edges(edges)
+    except CurveError:
+        chain = pb.chain_edges(_touching(edges, k))
+    index = next(i for i, (e, _) in enumerate(chain) if e is edges[k])
+    curves = []
+    for e, flip in chain:
+        curves.append(pb.convert_edge(e.reversed() if flip else e).curve)
+    dim = max(c.dim for c in curves)
+    out = []
+    for c in curves:
+        poles = c.poles if c.dim == dim else np.c_[c.poles, np.zeros(c.n_poles)]
+        t = np.array(c.knots, dtype=float)
+        if out:
+            shift = out[-1].domain[1] - c.domain[0]
+            if shift != 0.0:
+                t = t + shift
+        out.append(BSplineCurve(c.degree, t, np.array(poles), c.weights))
+    return SegmentChain(tuple(out), index, links_text(links))
+
+
+def _check_level(level: Any) -> float:
+    from core.bspline import CurveError
+
+    try:
+        L = float(level)
+    except (TypeError, ValueError):
+        raise CurveError(f"level must be a number, got {level!r}") from None
+    if not (math.isfinite(L) and L >= 0.0):
+        raise CurveError(f"level must be a number >= 0, got {level!r}")
+    return L
+
+
+def _check_continuity(continuity: Any) -> str:
+    from core.bspline import CurveError
+
+    key = str(continuity).strip().upper()
+    if key not in CONTINUITIES:
+        raise CurveError(f"a segment keeps C0 or C1 joins with its neighbours, got {continuity!r}")
+    return key
+
+
+def make_smooth_segment(source: Any, level: float, continuity: str = "C1", doc=None, name: str = "SmoothSegment"):
+    """Create a Smooth segment object (not recomputed; call ``doc.recompute()``).
+
+    Parameters
+    ----------
+    source
+        ``(obj, "EdgeK")``: one edge of a Segment result or of a chain.
+    level : float
+        Real level in ``[0, n]``, ``n`` the finest level of the segment's
+        refit (checked on recompute).
+    continuity : {"C0", "C1"}
+        Kept at the joins with the neighbours.
+
+    Raises
+    ------
+    CurveError
+        Bad selection, level or continuity; nothing is added then.
+    """
+    links = normalise_links(source)
+    segment_chain(links)
+    L = _check_level(level)
+    cont = _check_continuity(continuity)
+    obj = new_feature(doc, name, SmoothSegmentFeature, None)
+    obj.Source = link_value(links)
+    obj.Level = L
+    obj.Continuity = cont
+    from .segment import attach_view
+
+    attach_view(obj, "ViewProviderSmoothSegment")
+    return obj
+
+
+def smooth_in_chain(chain: SegmentChain, level: float, continuity: str):
+    """:func:`core.splitting.smooth_segment` of the chain's selected segment."""
+    from core.splitting import smooth_segment
+
+    return smooth_segment(list(chain.segments), chain.index, level, continuity)
+
+
+class SmoothSegmentFeature(FeatureProxy):
+    """Proxy of a Smooth segment object (path kept stable: saved documents name it)."""
+
+    TYPE = "Sketchwb::SmoothSegment"
+
+    def setup_properties(self, obj) -> None:
+        add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
+                     "The segment to smooth: one edge of a Segment result or of a chain of edges")
+        add_property(obj, "App::PropertyFloat", "Level", INPUT_GROUP,
+                     "Real multiresolution level of the smoothed segment (0: one cubic Bezier; "
+                     "FinestLevel: its refit)", 0.0)
+        if "Continuity" not in obj.PropertiesList:
+            obj.addProperty("App::PropertyEnumeration", "Continuity", INPUT_GROUP,
+                            "Kept at the joins with the neighbours: C0 points, C1 also derivatives")
+            obj.Continuity = list(CONTINUITIES)
+            obj.Continuity = "C1"
+        add_property(obj, "App::PropertyInteger", "FinestLevel", RESULT_GROUP,
+                     "Finest level of the segment's refit", read_only=True)
+        add_property(obj, "App::PropertyInteger", "SegmentIndex", RESULT_GROUP,
+                     "Position of the smoothed segment in the chain (0 = first)", read_only=True)
+        add_property(obj, "App::PropertyInteger", "SegmentCount", RESULT_GROUP, "Edges of the chain",
+                     read_only=True)
+        add_property(obj, "App::PropertyInteger", "PoleCount", RESULT_GROUP, "Poles of the smoothed segment",
+                     read_only=True)
+        add_property(obj, "App::PropertyLength", "Deviation", RESULT_GROUP,
+                     "Largest distance of the smoothed segment from the original at equal parameters",
+                     read_only=True)
+        add_property(obj, "App::PropertyLength", "RefitDeviation", RESULT_GROUP,
+                     "Distance of the segment's uniform refit from it (0 when none was needed)", read_only=True)
+
+    def execute(self, obj) -> None:
+        import Part
+
+        from .. import part_bridge as pb
+
+        chain = segment_chain(obj.Source)
+        res = smooth_in_chain(chain, obj.Level, obj.Continuity)
+        edges = [pb.to_part_edge(s) for s in res.segments]
+        obj.Shape = Part.Wire(edges) if len(edges) > 1 else edges[0]
+        obj.FinestLevel = int(res.finest_level)
+        obj.SegmentIndex = int(res.index)
+        obj.SegmentCount = len(res.segments)
+        obj.PoleCount = int(res.segments[res.index].n_poles)
+        obj.Deviation = float(res.deviation)
+        obj.RefitDeviation = float(res.refit_deviation)
+        self.stamp(obj)
+
+
+class SmoothSegmentSession:
+    """The panel's model: the chain, the segment's refit and finest level, built once.
+
+    :meth:`preview` smooths the segment's uniform refit (computed once) instead
+    of the segment: :func:`core.splitting.smooth_segment` would refit it on
+    every call, which is most of its cost.  The join conditions come from the
+    neighbours, and at a free end the refit keeps the segment's end point and
+    derivative, so the preview is the created segment up to rounding (tested);
+    :meth:`smooth` is the exact computation the object makes (and its deviation).
+    """
+
+    def __init__(self, links: Any, samples: int = 513):
+        import numpy as np
+
+        from core.multires import Multiresolution
+        from core.smoothing import to_uniform_level
+
+        self.chain = segment_chain(links)
+        self.segment = self.chain.segments[self.chain.index]
+        fine, self.refit_deviation = to_uniform_level(self.segment.require_polynomial("segment smoothing"))
+        self.finest = int(Multiresolution.from_curve(fine).finest)
+        segs = list(self.chain.segments)
+        segs[self.chain.index] = fine
+        self._fast = SegmentChain(tuple(segs), self.chain.index, self.chain.description)
+        self.u = np.linspace(*self.segment.domain, int(samples))
+
+    @property
+    def description(self) -> str:
+        return self.chain.description
+
+    def preview(self, level: float, continuity: str):
+        """The smoothed segment (a BSplineCurve), from the cached refit."""
+        res = smooth_in_chain(self._fast, level, _check_continuity(continuity))
+        return res.segments[res.index]
+
+    def smooth(self, level: float, continuity: str):
+        """Exactly what the object computes: the :class:`~core.splitting.SegmentSmoothing`."""
+        return smooth_in_chain(self.chain, level, _check_continuity(continuity))
+
+    def points_of(self, curve):
+        import numpy as np
+
+        P = curve(self.u)
+        if P.shape[1] == 2:
+            P = np.c_[P, np.zeros(P.shape[0])]
+        return P

@@ -1,0 +1,113 @@
+"""Curvature comb overlay: teeth along the normal, scaled by curvature, in the 3D view.
+
+:func:`edge_combs` is headless (Part edges -> :class:`core.curvature.Comb` in
+global coordinates, through the exact Part bridge); :class:`CombOverlay` draws
+combs as a Coin sub-graph that is not part of the document (like
+:mod:`.preview`): one line per tooth and the envelope through the tooth tips,
+unpickable, removed when its panel closes.
+"""
+
+from __future__ import annotations
+
+import gc
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ["edge_combs", "edge_curves", "CombOverlay", "TOOTH_COLOR", "ENVELOPE_COLOR"]
+
+TOOTH_COLOR = (0.55, 0.35, 0.85)
+ENVELOPE_COLOR = (0.85, 0.1, 0.45)
+
+
+def edge_curves(edges: Sequence) -> list:
+    """Core curves (3-D poles, global coordinates) of Part edges, converted exactly
+    where OCC's data allows (:func:`freecad_sketchwb.part_bridge.convert_edge`)."""
+    from freecad_sketchwb import part_bridge as pb
+
+    return [pb.convert_edge(e, dim=3).curve for e in edges]
+
+
+def edge_combs(edges: Sequence, n_teeth: int = 200, scale: float | None = None) -> list:
+    """Combs of Part edges; ``scale=None``: :func:`core.curvature.auto_scale` over all of them."""
+    from core.curvature import auto_scale, comb
+
+    curves = edge_curves(edges)
+    s = auto_scale(curves) if scale is None else float(scale)
+    return [comb(c, n_teeth, s) for c in curves]
+
+
+class CombOverlay:
+    """Combs drawn in a 3D view (teeth and tip envelope), outside the document."""
+
+    def __init__(self, view=None):
+        from pivy import coin
+
+        import FreeCADGui as Gui
+
+        self.view = view or Gui.ActiveDocument.ActiveView
+        self.root = coin.SoSeparator()
+        self.root.setName("SketchwbComb")
+        pick = coin.SoPickStyle()
+        pick.style = coin.SoPickStyle.UNPICKABLE
+        self.root.addChild(pick)
+        self.teeth_coords, self.teeth_lines = self._lines(coin, TOOTH_COLOR, 1.0)
+        self.env_coords, self.env_lines = self._lines(coin, ENVELOPE_COLOR, 2.0)
+        self.scene = self.view.getSceneGraph()
+        self.scene.addChild(self.root)
+
+    def _lines(self, coin, color, width):
+        sep = coin.SoSeparator()
+        col = coin.SoBaseColor()
+        col.rgb.setValue(*color)
+        style = coin.SoDrawStyle()
+        style.lineWidth = float(width)
+        coords = coin.SoCoordinate3()
+        lines = coin.SoLineSet()
+        lines.numVertices.setValue(0)
+        for node in (col, style, coords, lines):
+            sep.addChild(node)
+        self.root.addChild(sep)
+        return coords, lines
+
+    @property
+    def n_teeth(self) -> int:
+        return int(self.teeth_lines.numVertices.getNum()) if self.teeth_coords.point.getNum() else 0
+
+    def set_combs(self, combs: Sequence) -> None:
+        """Show ``combs`` (:class:`core.curvature.Comb`, 3-D points)."""
+        if not combs:
+            self.clear()
+            return
+        teeth = np.vstack([np.stack([c.base, c.tips], axis=1).reshape(-1, 3) for c in combs])
+        env = np.vstack([c.tips for c in combs])
+        _set(self.teeth_coords, self.teeth_lines, teeth, [2] * (teeth.shape[0] // 2))
+        _set(self.env_coords, self.env_lines, env, [c.tips.shape[0] for c in combs])
+
+    def clear(self) -> None:
+        for coords, lines in ((self.teeth_coords, self.teeth_lines), (self.env_coords, self.env_lines)):
+            lines.numVertices.setValue(0)
+            coords.point.setNum(0)
+
+    def remove(self) -> None:
+        if self.scene is not None:
+            idx = self.scene.findChild(self.root)
+            if idx >= 0:
+                self.scene.removeChild(idx)
+            self.scene = None
+
+
+def _set(coords, lines, P: np.ndarray, counts: list) -> None:
+    """Coordinates and per-line vertex counts, the cyclic collector paused (see .preview)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        pts = P.tolist()
+        coords.point.setNum(len(pts))
+        coords.point.setValues(0, len(pts), pts)
+        lines.numVertices.setNum(len(counts))
+        lines.numVertices.setValues(0, len(counts), [int(c) for c in counts])
+        del pts
+    finally:
+        if enabled:
+            gc.enable()

@@ -1,0 +1,280 @@
+"""The Remove knots task panel: count or tolerance, method, continuity, live readout.
+
+Every change of an input runs :func:`~freecad_sketchwb.features.remove_knots.run_removal`
+on the source curve (resolved once when the panel opens) and shows the poles
+before and after, the true two-sided deviation and the method that made the
+result; the reduced curve is drawn in orange, its knots as markers.
+
+A removal can take from milliseconds to seconds (the optimal method, many
+knots), so it runs in a worker thread and the readout says "computing..."
+meanwhile; while the previous removal took more than :data:`FAST_MS`, new
+inputs wait :data:`DEBOUNCE_MS` of quiet (a ``QTimer``) before a run starts,
+and a run for inputs that changed meanwhile is discarded and redone for the
+current ones.  The Coin preview is only touched from the GUI thread.
+
+OK commits ``make_remove_knots(...)`` (edit mode: the object's settings) as
+one undo step, after the pending run (if any) has told whether the settings
+work; Cancel leaves the document untouched.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Sequence
+
+from PySide import QtGui
+
+from .panel_base import ERROR_STYLE, PreviewPanel, debounce, links_code, spin_row
+
+__all__ = ["RemoveKnotsTaskPanel", "FAST_MS", "DEBOUNCE_MS", "POLL_MS"]
+
+#: A removal faster than this is redone at once on every change.
+FAST_MS = 100.0
+#: Otherwise new inputs wait this long without change.
+DEBOUNCE_MS = 150
+#: How often the GUI looks whether the worker is done.
+POLL_MS = 20
+COMPUTING = "computing..."
+
+
+class RemoveKnotsTaskPanel(PreviewPanel):
+    TITLE = "Remove knots"
+    ICON = "remove_knots"
+    TRANSACTION = "Remove knots"
+
+    def __init__(self, links: Sequence[tuple[Any, Sequence[str]]], mode: str = "tolerance", count: int | None = None,
+                 tolerance: float | None = None, method: str = "auto", continuity: str = "C0", edit_object=None):
+        from freecad_sketchwb.features.sources import resolve_curve
+
+        self.links = [(o, tuple(s)) for o, s in links]
+        self.resolved = resolve_curve(self.links, what="Remove knots")  # bad selection: refused before showing
+        self.curve = self.resolved.curve
+        super().__init__(self.links[0][0].Document, edit_object, markers=True)
+        from .segment_panel import draw_on_top
+
+        draw_on_top(self.preview.root)
+        try:
+            self._build(mode, count, tolerance, method, continuity)
+        except BaseException:
+            self.abandon()
+            raise
+
+    def _build(self, mode, count, tolerance, method, continuity) -> None:
+        import numpy as np
+
+        from freecad_sketchwb.features.remove_knots import CONTINUITIES, METHODS, MODES
+
+        c = self.curve
+        self.n_inner = int(c.knots.size - 2 * (c.degree + 1))
+        self.last_compute_ms = 0.0
+        self.last_update_ms = float("nan")
+        self.result = None
+        self._job = None
+        self._job_key = None
+        self._requested_at = None
+        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sketchwb-remove-knots")
+        diag = float(np.linalg.norm(np.ptp(c.poles, axis=0)))
+
+        src = QtGui.QLabel(f"Source: {self.resolved.description}\n{c.n_poles} poles, degree {c.degree}, "
+                           f"{self.n_inner} interior knot copies ({self.resolved.conversion.describe()})")
+        src.setWordWrap(True)
+        self.layout.addWidget(src)
+
+        self.mode_combo = QtGui.QComboBox()
+        self.mode_combo.setObjectName("sketchwbRkMode")
+        self.mode_combo.addItems(list(MODES))
+        self.mode_combo.setToolTip("count: remove that many knots; tolerance: as many as keep the curve within it")
+        self.layout.addLayout(spin_row("Remove by:", self.mode_combo))
+        self.count_spin = QtGui.QSpinBox()
+        self.count_spin.setObjectName("sketchwbRkCount")
+        self.count_spin.setRange(0, max(self.n_inner, 0))
+        self.layout.addLayout(spin_row("Knots to remove:", self.count_spin))
+        self.tol_spin = QtGui.QDoubleSpinBox()
+        self.tol_spin.setObjectName("sketchwbRkTolerance")
+        self.tol_spin.setDecimals(4)
+        self.tol_spin.setRange(1e-4, max(1.0, diag))
+        self.tol_spin.setSingleStep(max(1e-4, float(f"{diag * 1e-3:.1g}")))
+        self.tol_spin.setSuffix(" mm")
+        self.layout.addLayout(spin_row("Tolerance:", self.tol_spin))
+        self.method_combo = QtGui.QComboBox()
+        self.method_combo.setObjectName("sketchwbRkMethod")
+        self.method_combo.addItems(list(METHODS))
+        self.method_combo.setToolTip("auto: the best of every available step; standard: Tiller; "
+                                     "lsq: least-squares refit; optimal: the thesis's method (2.6)")
+        self.layout.addLayout(spin_row("Method:", self.method_combo))
+        self.cont_combo = QtGui.QComboBox()
+        self.cont_combo.setObjectName("sketchwbRkContinuity")
+        self.cont_combo.addItems(list(CONTINUITIES))
+        self.cont_combo.setToolTip("The ends keep their points (C0) or also their tangents (C1)")
+        self.layout.addLayout(spin_row("Continuity at the ends:", self.cont_combo))
+
+        self.readout = QtGui.QLabel("")
+        self.readout.setObjectName("sketchwbRkReadout")
+        self.readout.setWordWrap(True)
+        self.layout.addWidget(self.readout)
+        self.finish_layout()
+
+        self.mode_combo.setCurrentIndex(max(0, self.mode_combo.findText(mode)))
+        self.count_spin.setValue(self.n_inner // 2 if count is None else int(count))
+        self.tol_spin.setValue(float(f"{5e-3 * diag:.2g}") if tolerance is None else float(tolerance))
+        self.method_combo.setCurrentIndex(max(0, self.method_combo.findText(method)))
+        self.cont_combo.setCurrentIndex(max(0, self.cont_combo.findText(continuity)))
+        self._update_enabled()
+        self._debounce = debounce(self.form, DEBOUNCE_MS, self._start)
+        self._poll = debounce(self.form, POLL_MS, self._check_job)
+        self.mode_combo.currentIndexChanged.connect(self._on_mode)
+        for sig in (self.count_spin.valueChanged, self.tol_spin.valueChanged,
+                    self.method_combo.currentIndexChanged, self.cont_combo.currentIndexChanged):
+            sig.connect(lambda _v: self.refresh())
+        self.refresh()
+
+    # ----------------------------------------------------------- inputs
+    def settings(self) -> tuple:
+        return (self.mode_combo.currentText(), int(self.count_spin.value()), round(float(self.tol_spin.value()), 9),
+                self.method_combo.currentText(), self.cont_combo.currentText())
+
+    def _update_enabled(self) -> None:
+        by_count = self.mode_combo.currentText() == "count"
+        self.count_spin.setEnabled(by_count)
+        self.tol_spin.setEnabled(not by_count)
+
+    def _on_mode(self, _index: int) -> None:
+        self._update_enabled()
+        self.refresh()
+
+    @property
+    def busy(self) -> bool:
+        """A removal is waiting or running, or the shown one is not for the current inputs."""
+        return self._job is not None or self._debounce.isActive() or self._shown_key != self.settings()
+
+    _shown_key = None
+
+    # ----------------------------------------------------------- preview
+    def refresh(self) -> None:
+        """Ask for the current inputs' removal (at once when the last one was fast)."""
+        if self.closed:
+            return
+        self._requested_at = time.perf_counter()
+        self.readout.setText(COMPUTING)
+        if self._job is not None:
+            return  # _check_job starts the next run for the inputs then current
+        if self.last_compute_ms > FAST_MS:
+            self._debounce.start()
+        else:
+            self._start()
+
+    def _start(self) -> None:
+        from freecad_sketchwb.features.remove_knots import run_removal
+
+        if self.closed or self._job is not None:
+            return
+        key = self.settings()
+        self._job_key = key
+
+        def work():
+            t0 = time.perf_counter()
+            try:
+                return run_removal(self.curve, *key), None, (time.perf_counter() - t0) * 1e3
+            except Exception as err:  # CurveError, or a core failure shown instead of a traceback
+                return None, err, (time.perf_counter() - t0) * 1e3
+
+        self._job = self._executor.submit(work)
+        self._poll.start()
+
+    def _check_job(self) -> None:
+        if self.closed or self._job is None:
+            return
+        if not self._job.done():
+            self._poll.start()
+            return
+        res, err, ms = self._job.result()
+        key, self._job = self._job_key, None
+        self.last_compute_ms = ms
+        if key != self.settings():  # the inputs changed while it ran
+            if self.last_compute_ms > FAST_MS:
+                self._debounce.start()
+            else:
+                self._start()
+            return
+        self._show(key, res, err, ms)
+
+    def _show(self, key, res, err, ms) -> None:
+        import numpy as np
+
+        from core.bspline import CurveError
+
+        self._shown_key = key
+        if err is not None:
+            self.valid = False
+            self.result = None
+            msg = str(err) if isinstance(err, CurveError) else f"{type(err).__name__}: {err}"
+            self.error_label.setText(msg)
+            self.readout.setText("")
+            self.preview.clear()
+            self.preview.set_markers(np.zeros((0, 3)))
+        else:
+            self.valid = True
+            self.result = res
+            self.error_label.setText("")
+            c = res.curve
+            n = int(min(16384, max(513, 8 * c.n_poles)))
+            P = c(np.linspace(*c.domain, n))
+            K = c(np.unique(c.knots))
+            if P.shape[1] == 2:
+                P, K = np.c_[P, np.zeros(n)], np.c_[K, np.zeros(K.shape[0])]
+            self.preview.set_points(P)
+            self.preview.set_markers(K)
+            self.readout.setText(
+                f"Poles: {res.poles_before} -> {res.poles_after} ({res.poles_before - res.poles_after} knots removed)\n"
+                f"Max deviation: {res.max_deviation:.4g} mm (two-sided, certified); method {res.method}\n"
+                f"computed in {ms:.0f} ms"
+            )
+        if self._requested_at is not None:
+            self.last_update_ms = (time.perf_counter() - self._requested_at) * 1e3
+
+    def wait_idle(self, timeout_s: float = 120.0, hurry: bool = True) -> bool:
+        """Process events until the readout shows the current inputs (scripts, tests, OK);
+        ``hurry``: start a debounced run at once instead of waiting for the timer."""
+        end = time.perf_counter() + timeout_s
+        while self.busy and not self.closed and time.perf_counter() < end:
+            if hurry and self._debounce.isActive() and self._job is None:
+                self._debounce.stop()
+                self._start()
+            QtGui.QApplication.processEvents()
+            time.sleep(0.005)
+            if hurry and self._job is not None and self._job.done():
+                self._poll.stop()
+                self._check_job()
+        return not self.busy
+
+    # ----------------------------------------------------------- commit
+    def accept(self) -> bool:
+        if not self.wait_idle():
+            self.error_label.setText("the removal is still running; wait or change the settings")
+            self.error_label.setStyleSheet(ERROR_STYLE)
+            return False
+        return super().accept()
+
+    def commands(self) -> list[str]:
+        mode, count, tol, method, cont = self.settings()
+        d = f"App.getDocument({self.doc.Name!r})"
+        if self.edit_object is not None:
+            ref = f"{d}.getObject({self.edit_object.Name!r})"
+            return [f"{ref}.Mode = {mode!r}", f"{ref}.Count = {count!r}", f"{ref}.Tolerance = {tol!r}",
+                    f"{ref}.Method = {method!r}", f"{ref}.Continuity = {cont!r}", f"{d}.recompute()"]
+        amount = f"count={count!r}" if mode == "count" else f"tolerance={tol!r}"
+        return [
+            "import freecad_sketchwb.features.remove_knots as sketchwb_remove_knots",
+            f"sketchwb_remove_knots.make_remove_knots({links_code(self.doc, self.links)}, {amount}, "
+            f"method={method!r}, continuity={cont!r}, doc={d})",
+            f"{d}.recompute()",
+        ]
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self._debounce.stop()
+        self._poll.stop()
+        self._executor.shutdown(wait=False)
+        super().close()

@@ -1,0 +1,457 @@
+"""The Sketch stroke task panel: draw strokes, edit levels per segment, undo, commit.
+
+While the panel is open the 3D view records strokes (:mod:`.stroke_recorder`).
+Each stroke is analysed on release (:class:`core.stroke_session.SketchSession`:
+fit, tremor filter, segmentation, split) and shown: the raw stroke in grey,
+the segments in blue, the proposed split points in red, the selected segment
+in orange.  The panel edits the session only (nothing in the document):
+
+* the list selects a whole stroke or one of its segments;
+* "Stroke level" moves every segment of the selected stroke, "Segment level"
+  the selected segment (real levels, steps of 1/100);
+* "C0 / C1" sets the selected segment's continuity (a join is tangent where
+  both segments beside it are C1);
+* Coarser / Finer (keys ``-`` / ``+`` in the 3D view or the panel, PageDown /
+  PageUp in the panel: the view's navigation zooms with them), Undo / Redo (keys ``Z`` / ``Y``, unlimited), Remove point (the
+  split point at the end of the selected segment), Delete stroke.
+
+OK (or Escape / Enter in the 3D view) commits every stroke in one undo
+transaction - into the selected sketch, or a new sketch on the drawing plane,
+or as Part wires - and ends the command; Cancel discards them and leaves the
+document as it was.
+"""
+
+from __future__ import annotations
+
+import time
+
+import FreeCAD as App
+import FreeCADGui as Gui
+from PySide import QtCore, QtGui
+
+from .panel_base import PreviewPanel, spin_row
+
+__all__ = ["SketchStrokePanel", "StrokeOverlay", "STEPS_PER_LEVEL", "OUTPUTS"]
+
+STEPS_PER_LEVEL = 100
+OUTPUTS = ("Sketcher sketch", "Part wires")
+RAW_COLOR = (0.55, 0.55, 0.55)
+RESULT_COLOR = (0.1, 0.3, 0.8)
+SELECTED_COLOR = (1.0, 0.45, 0.0)
+POINT_COLOR = (0.85, 0.0, 0.0)
+DISPLAY_SAMPLES = 120  # per segment
+
+
+class StrokeOverlay:
+    """Raw strokes, result segments, selected segment and split points, as Coin lines."""
+
+    def __init__(self, view):
+        from pivy import coin
+
+        self.coin = coin
+        self.root = coin.SoSeparator()
+        self.root.setName("SketchwbStrokes")
+        pick = coin.SoPickStyle()
+        pick.style = coin.SoPickStyle.UNPICKABLE
+        self.root.addChild(pick)
+        self.raw = self._layer(RAW_COLOR, 1.0, lines=True)
+        self.result = self._layer(RESULT_COLOR, 3.0, lines=True)
+        self.selected = self._layer(SELECTED_COLOR, 5.0, lines=True)
+        self.points = self._layer(POINT_COLOR, 9.0, lines=False)
+        self.scene = view.getSceneGraph()
+        self.scene.addChild(self.root)
+
+    def _layer(self, color, width, lines):
+        coin = self.coin
+        sep = coin.SoSeparator()
+        col = coin.SoBaseColor()
+        col.rgb.setValue(*color)
+        style = coin.SoDrawStyle()
+        style.lineWidth = width
+        style.pointSize = width
+        coords = coin.SoCoordinate3()
+        shape = coin.SoLineSet() if lines else coin.SoPointSet()
+        for n in (col, style, coords, shape):
+            sep.addChild(n)
+        self.root.addChild(sep)
+        return coords, shape
+
+    def set(self, layer, polylines) -> None:
+        import numpy as np
+
+        coords, shape = layer
+        polylines = [p for p in polylines if len(p)]
+        if not polylines:
+            coords.point.setNum(0)
+            if isinstance(shape, self.coin.SoLineSet):
+                shape.numVertices.setNum(0)
+            else:
+                shape.numPoints = 0
+            return
+        P = np.vstack(polylines).tolist()
+        coords.point.setNum(len(P))
+        coords.point.setValues(0, len(P), P)
+        if isinstance(shape, self.coin.SoLineSet):
+            counts = [len(p) for p in polylines]
+            shape.numVertices.setNum(len(counts))
+            shape.numVertices.setValues(0, len(counts), counts)
+        else:
+            shape.numPoints = len(P)
+
+    def remove(self) -> None:
+        if self.scene is not None:
+            i = self.scene.findChild(self.root)
+            if i >= 0:
+                self.scene.removeChild(i)
+            self.scene = None
+
+
+class SketchStrokePanel(PreviewPanel):
+    TITLE = "Sketch stroke"
+    ICON = "sketch_stroke"
+    TRANSACTION = "Sketch stroke"
+
+    def __init__(self, doc, plane, view=None):
+        from core.stroke_session import SketchSession
+
+        self.session = SketchSession()
+        self.plane = plane
+        super().__init__(doc)
+        self.view = view or Gui.ActiveDocument.ActiveView
+        self.target = None  # (stroke, segment or None)
+        self.last_stroke_ms = float("nan")
+        self.stroke_ms: list[float] = []
+        self.messages: list[str] = []
+        self._syncing = False
+        try:
+            self.overlay = StrokeOverlay(self.view)
+            self._build()
+            from .stroke_recorder import StrokeRecorder
+
+            self.recorder = StrokeRecorder(self.view, plane, self.on_stroke, self.on_key)
+        except BaseException:
+            self.abandon()
+            raise
+
+    # ------------------------------------------------------------ widgets
+    def _button(self, text, name, tip, slot, row):
+        b = QtGui.QPushButton(text)
+        b.setObjectName(name)
+        b.setToolTip(tip)
+        b.clicked.connect(slot)
+        row.addWidget(b)
+        return b
+
+    def _build(self) -> None:
+        info = QtGui.QLabel(
+            f"Draw with the left mouse button on the {self.plane.description}. "
+            "Keys in the 3D view: - / + coarser / finer (PageDown / PageUp in the panel), Z / Y undo / redo, "
+            "Esc or Enter finish (OK)."
+        )
+        info.setObjectName("sketchwbStrokeInfo")
+        info.setWordWrap(True)
+        self.layout.addWidget(info)
+        self.list = QtGui.QListWidget()
+        self.list.setObjectName("sketchwbSegmentList")
+        self.list.setMinimumHeight(120)
+        self.list.currentRowChanged.connect(self._on_row)
+        self.layout.addWidget(self.list)
+        self.stroke_slider = self._slider("sketchwbStrokeLevel", "Every segment of the stroke at this real level")
+        self.stroke_label = QtGui.QLabel("Stroke level:")
+        self.layout.addWidget(self.stroke_label)
+        self.layout.addWidget(self.stroke_slider)
+        self.segment_slider = self._slider("sketchwbSegmentLevel", "The selected segment's real level")
+        self.segment_label = QtGui.QLabel("Segment level:")
+        self.layout.addWidget(self.segment_label)
+        self.layout.addWidget(self.segment_slider)
+        self.stroke_slider.valueChanged.connect(lambda v: self._on_slider(None, v))
+        self.segment_slider.valueChanged.connect(lambda v: self._on_slider("segment", v))
+        self.cont = QtGui.QComboBox()
+        self.cont.setObjectName("sketchwbSegmentContinuity")
+        self.cont.addItems(["C0", "C1"])
+        self.cont.setToolTip("Kept at the selected segment's joins: C0 points; C1 also tangents (tangent "
+                             "where both neighbours are C1)")
+        self.cont.currentIndexChanged.connect(self._on_continuity)
+        self.layout.addLayout(spin_row("Continuity:", self.cont))
+        row1 = QtGui.QHBoxLayout()
+        self.b_coarser = self._button("Coarser (-)", "sketchwbCoarser", "Lower level (PageDown)", self.coarser, row1)
+        self.b_finer = self._button("Finer (+)", "sketchwbFiner", "Higher level (PageUp)", self.finer, row1)
+        self.layout.addLayout(row1)
+        row2 = QtGui.QHBoxLayout()
+        self.b_undo = self._button("Undo (Z)", "sketchwbUndo", "Undo the last editing step", self.undo, row2)
+        self.b_redo = self._button("Redo (Y)", "sketchwbRedo", "Redo", self.redo, row2)
+        self.layout.addLayout(row2)
+        row3 = QtGui.QHBoxLayout()
+        self.b_remove = self._button("Remove point", "sketchwbRemovePoint",
+                                     "Reject the split point at the end of the selected segment", self.remove_point, row3)
+        self.b_delete = self._button("Delete stroke", "sketchwbDeleteStroke", "Delete the selected stroke",
+                                     self.delete_stroke, row3)
+        self.layout.addLayout(row3)
+        self.output = QtGui.QComboBox()
+        self.output.setObjectName("sketchwbStrokeOutput")
+        self.output.addItems(list(OUTPUTS))
+        if self.plane.sketch is not None:
+            self.output.setToolTip(f"Strokes go into {self.plane.sketch.Label}")
+        self.layout.addLayout(spin_row("Output:", self.output))
+        self.status = QtGui.QLabel("No stroke yet.")
+        self.status.setObjectName("sketchwbStrokeStatus")
+        self.status.setWordWrap(True)
+        self.layout.addWidget(self.status)
+        self.finish_layout()
+        for keys, slot in ((("-", "PgDown"), self.coarser), (("+", "=", "PgUp"), self.finer)):
+            for k in keys:
+                sc = QtGui.QShortcut(QtGui.QKeySequence(k), self.form)
+                sc.setContext(QtCore.Qt.WidgetWithChildrenShortcut)
+                sc.activated.connect(slot)
+        self.update_view()
+
+    def _slider(self, name, tip):
+        s = QtGui.QSlider(QtCore.Qt.Horizontal)
+        s.setObjectName(name)
+        s.setToolTip(tip)
+        s.setSingleStep(5)
+        s.setPageStep(STEPS_PER_LEVEL // 4)
+        s.setTickInterval(STEPS_PER_LEVEL)
+        s.setTickPosition(QtGui.QSlider.TicksBelow)
+        return s
+
+    # ------------------------------------------------------------- events
+    def on_stroke(self, points, times, pressure) -> None:
+        from core.bspline import CurveError
+
+        t0 = time.perf_counter()
+        try:
+            k = self.session.add_stroke(points, times, pressure)
+        except CurveError as err:
+            self.error_label.setText(f"Stroke ignored: {err}")
+            return
+        self.error_label.setText("")
+        self.target = (k, None)
+        self.update_view()
+        Gui.updateGui()
+        self.last_stroke_ms = (time.perf_counter() - t0) * 1e3
+        self.stroke_ms.append(self.last_stroke_ms)
+
+    def on_key(self, action: str) -> None:
+        if action == "finish":  # not inside the Coin callback: the panel removes the callbacks
+            QtCore.QTimer.singleShot(0, self._finish)
+            return
+        getattr(self, action)()
+
+    def _finish(self) -> None:
+        if not self.closed:
+            self.accept()
+
+    # ------------------------------------------------------------ actions
+    def _edit(self, fn) -> None:
+        from core.bspline import CurveError
+
+        if self.target is None:
+            return
+        try:
+            fn(*self.target)
+        except CurveError as err:
+            self.error_label.setText(str(err))
+            return
+        self.error_label.setText("")
+        self.update_view()
+
+    def coarser(self) -> None:
+        self._edit(self.session.coarser)
+
+    def finer(self) -> None:
+        self._edit(self.session.finer)
+
+    def undo(self) -> None:
+        if self.session.undo():
+            self._clamp_target()
+            self.update_view()
+
+    def redo(self) -> None:
+        if self.session.redo():
+            self._clamp_target()
+            self.update_view()
+
+    def remove_point(self) -> None:
+        if self.target is None:
+            return
+        k, i = self.target
+        n = len(self.session.state(k).params)
+        if n == 0:
+            self.error_label.setText("This stroke has no split point left")
+            return
+        idx = min(i if i is not None else n - 1, n - 1)
+        self._edit(lambda s, _seg: self.session.remove_point(s, idx))
+        self.target = (k, None)
+        self.update_view()
+
+    def delete_stroke(self) -> None:
+        if self.target is None:
+            return
+        self.session.delete_stroke(self.target[0])
+        self._clamp_target()
+        self.update_view()
+
+    def _clamp_target(self) -> None:
+        n = self.session.n_strokes
+        if n == 0:
+            self.target = None
+            return
+        k, i = self.target if self.target is not None else (n - 1, None)
+        k = min(k, n - 1)
+        if i is not None and i >= self.session.state(k).n_segments:
+            i = None
+        self.target = (k, i)
+
+    def select(self, stroke: int, segment: int | None = None) -> None:
+        """Select a stroke (``segment=None``) or one of its segments (for scripts and tests)."""
+        self.target = (stroke, segment)
+        self.update_view()
+
+    def set_level(self, level: float) -> None:
+        """Level of the current target (segment, or the whole stroke)."""
+        self._edit(lambda k, i: self.session.set_level(k, i, level))
+
+    def _on_row(self, row: int) -> None:
+        if self._syncing or row < 0:
+            return
+        self.target = self._rows[row]
+        self.update_view()
+
+    def _on_slider(self, which, value: int) -> None:
+        if self._syncing or self.target is None:
+            return
+        k, i = self.target
+        seg = i if which == "segment" else None
+        if which == "segment" and i is None:
+            return
+        self._edit(lambda k_, _i: self.session.set_level(k_, seg, value / STEPS_PER_LEVEL))
+
+    def _on_continuity(self, _index: int) -> None:
+        if self._syncing or self.target is None:
+            return
+        c = self.cont.currentText()
+        self._edit(lambda k, i: self.session.set_continuity(k, i, c))
+
+    # ------------------------------------------------------------ display
+    def update_view(self) -> None:
+        import numpy as np
+
+        s = self.session
+        self._clamp_target()
+        raw, res, sel, pts = [], [], [], []
+        for k in range(s.n_strokes):
+            m = s.model(k)
+            raw.append(self.plane.to_3d(m.raw))
+            for i, c in enumerate(s.curves(k)):
+                P = self.plane.to_3d(c(np.linspace(*c.domain, DISPLAY_SAMPLES)))
+                res.append(P)
+                if self.target is not None and self.target[0] == k and self.target[1] == i:
+                    sel.append(P)
+            sp = s.split_points(k)
+            if len(sp):
+                pts.append(self.plane.to_3d(sp))
+        self.overlay.set(self.overlay.raw, raw)
+        self.overlay.set(self.overlay.result, res)
+        self.overlay.set(self.overlay.selected, sel)
+        self.overlay.set(self.overlay.points, pts)
+        self._sync_widgets()
+
+    def _sync_widgets(self) -> None:
+        s = self.session
+        self._syncing = True
+        try:
+            self.list.clear()
+            self._rows = []
+            for k in range(s.n_strokes):
+                st = s.state(k)
+                closed = ", closed" if s.closed(k) else ""
+                self.list.addItem(f"Stroke {k + 1}: {st.n_segments} segments{closed}")
+                self._rows.append((k, None))
+                for i in range(st.n_segments):
+                    self.list.addItem("    " + s.describe(k, i))
+                    self._rows.append((k, i))
+            have = self.target is not None
+            if have:
+                self.list.setCurrentRow(self._rows.index(self.target))
+                k, i = self.target
+                self.stroke_slider.setRange(0, int(round(s.finest(k) * STEPS_PER_LEVEL)))
+                self.stroke_slider.setValue(int(round(s.level(k) * STEPS_PER_LEVEL)))
+                self.stroke_label.setText(f"Stroke {k + 1} level: {s.level(k):.2f} (0 .. {s.finest(k):g})")
+                if i is not None:
+                    self.segment_slider.setRange(0, int(round(s.finest(k, i) * STEPS_PER_LEVEL)))
+                    self.segment_slider.setValue(int(round(s.level(k, i) * STEPS_PER_LEVEL)))
+                    self.segment_label.setText(f"Segment {i + 1} level: {s.level(k, i):.2f} (0 .. {s.finest(k, i):g})")
+                    self.cont.setCurrentIndex(self.cont.findText(s.state(k).continuity[i]))
+                else:
+                    self.segment_label.setText("Segment level: select a segment in the list")
+            for w in (self.stroke_slider, self.b_coarser, self.b_finer, self.b_remove, self.b_delete):
+                w.setEnabled(have)
+            self.segment_slider.setEnabled(have and self.target[1] is not None)
+            self.cont.setEnabled(have and self.target[1] is not None)
+            self.b_undo.setEnabled(s.can_undo)
+            self.b_redo.setEnabled(s.can_redo)
+            n_seg = sum(s.state(k).n_segments for k in range(s.n_strokes))
+            self.status.setText(
+                f"{s.n_strokes} strokes, {n_seg} segments; {s.history_length} editing steps"
+                + (f"; last stroke analysed in {self.last_stroke_ms:.0f} ms" if self.stroke_ms else "")
+            )
+        finally:
+            self._syncing = False
+
+    # ------------------------------------------------------------- commit
+    def compute(self) -> None:  # the base class's refresh is not used: edits update the view
+        pass
+
+    def commands(self) -> list[str]:
+        return []
+
+    def accept(self) -> bool:
+        from core.bspline import CurveError
+        from freecad_sketchwb import sketcher_out as so
+
+        if self.closed:
+            return True
+        if self.session.n_strokes == 0:
+            self.close()
+            return True
+        strokes = so.strokes_from_session(self.session)
+        doc = self.doc
+        doc.openTransaction(self.TRANSACTION)
+        try:
+            if self.output.currentText() == OUTPUTS[1]:
+                so.make_part_wires(doc, self.plane.placement(), strokes)
+            else:
+                sk = self.plane.sketch
+                if sk is not None:
+                    so.make_sketch(doc, None, strokes, sketch=sk)
+                else:
+                    so.make_sketch(doc, self.plane.placement(), strokes)
+        except (CurveError, Exception) as err:  # noqa: BLE001 - report, keep the document as it was
+            doc.abortTransaction()
+            App.Console.PrintError(f"sketchwb {self.TITLE}: {err}\n")
+            self.error_label.setText(str(err))
+            return False
+        doc.commitTransaction()
+        self.close()
+        return True
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        rec = getattr(self, "recorder", None)
+        if rec is not None:
+            rec.remove()
+        ov = getattr(self, "overlay", None)
+        if ov is not None:
+            ov.remove()
+        super().close()
+
+    def abandon(self) -> None:
+        rec = getattr(self, "recorder", None)
+        if rec is not None:
+            rec.remove()
+        ov = getattr(self, "overlay", None)
+        if ov is not None:
+            ov.remove()
+        super().abandon()

@@ -1,0 +1,48 @@
+"""View providers of the Segment, Smooth segment and Remove knots objects.
+
+Same behaviour as :mod:`.view_providers` (icon, line style, double-click opens
+the task panel in edit mode); saved documents name these classes by module
+path (``freecad_sketchwb.gui.view_providers_more.ViewProviderSegment``): keep
+them here.
+"""
+
+from __future__ import annotations
+
+from .view_providers import ViewProviderSketchwb
+
+__all__ = ["ViewProviderSegment", "ViewProviderSmoothSegment", "ViewProviderRemoveKnots"]
+
+
+class ViewProviderSegment(ViewProviderSketchwb):
+    ICON = "segment"
+
+    def __init__(self, vobj):
+        super().__init__(vobj)
+        if hasattr(vobj, "PointSize"):
+            vobj.PointSize = 6.0  # the split vertices stand out
+
+    def panel(self, obj):
+        from .segment_panel import SegmentTaskPanel
+
+        return SegmentTaskPanel(obj.Source, method=obj.Method,
+                                threshold=None if obj.Threshold < 0 else obj.Threshold,
+                                accepted=list(obj.AcceptedParameters), edit_object=obj)
+
+
+class ViewProviderSmoothSegment(ViewProviderSketchwb):
+    ICON = "smooth_segment"
+
+    def panel(self, obj):
+        from .smooth_segment_panel import SmoothSegmentTaskPanel
+
+        return SmoothSegmentTaskPanel(obj.Source, level=obj.Level, continuity=obj.Continuity, edit_object=obj)
+
+
+class ViewProviderRemoveKnots(ViewProviderSketchwb):
+    ICON = "remove_knots"
+
+    def panel(self, obj):
+        from .remove_knots_panel import RemoveKnotsTaskPanel
+
+        return RemoveKnotsTaskPanel(obj.Source, mode=obj.Mode, count=obj.Count, tolerance=float(obj.Tolerance),
+                                    method=obj.Method, continuity=obj.Continuity, edit_object=obj)

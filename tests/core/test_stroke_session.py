@@ -1,0 +1,245 @@
+"""The headless sketching state: smoothing per segment, joins, undo/redo (thesis ch. 5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from core.bspline import CurveError
+from core.splitting import smooth_segment, split_curve
+from core.stroke_session import LEVEL_STEP, SketchSession, StrokeModel, close_points
+
+
+def corner_stroke(n: int = 240, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """An L-shaped stroke (one sharp corner) with a little noise, and its times."""
+    rng = np.random.default_rng(seed)
+    a = np.c_[np.linspace(0, 100, n // 2), np.zeros(n // 2)]
+    b = np.c_[np.full(n // 2, 100.0), np.linspace(0, 80, n // 2)][1:]
+    X = np.r_[a, b] + rng.normal(0, 0.3, (n - 1, 2))
+    return X, np.arange(n - 1) * 10.0
+
+
+def wave_stroke(n: int = 300) -> np.ndarray:
+    s = np.linspace(0, 1, n)
+    return np.c_[200 * s, 30 * np.sin(2 * math.pi * s)]
+
+
+@pytest.fixture(scope="module")
+def corner_model():
+    X, T = corner_stroke()
+    return StrokeModel(X, T)
+
+
+def test_corner_is_proposed_and_split(corner_model):
+    m = corner_model
+    assert len(m.proposed) == 1 and not m.closed
+    st0 = m.initial_state()
+    assert st0.n_segments == 2 and st0.continuity == ("C0", "C0")
+    P = m.curve(np.array(m.proposed))
+    assert np.linalg.norm(P[0] - [100, 0]) < 5
+
+
+@pytest.mark.parametrize("cont", ["C0", "C1"])
+@pytest.mark.parametrize("level", [0.0, 1.5, 2.75])
+def test_cached_smoothing_matches_core_smooth_segment(corner_model, cont, level):
+    m = corner_model
+    params = m.proposed
+    segs = split_curve(m.curve, list(params))
+    for i in range(len(segs)):
+        L = min(level, m.finest_levels(params)[i])
+        want = smooth_segment(segs, i, L, cont).segments[i]
+        got = m.smoothed_segment(params, i, L, cont)
+        assert got.n_poles == want.n_poles
+        np.testing.assert_allclose(got.poles, want.poles, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got.knots, want.knots, rtol=0, atol=1e-12)
+
+
+def test_joins_kept_exactly_and_tangent_where_both_sides_c1(corner_model):
+    m = corner_model
+    sess = SketchSession()
+    sess._push((m,), (m.initial_state(),))  # reuse the analysed model
+    sess.set_level(0, None, 1.0)
+    c = sess.curves(0)
+    assert np.array_equal(c[0].poles[-1], c[1].poles[0])  # C0: the same numbers
+    # C0 at a sharp corner: the two straight-ish sides meet at a large angle
+    t0 = c[0](c[0].domain[1], 1)
+    t1 = c[1](c[1].domain[0], 1)
+    angle = math.degrees(math.acos(np.dot(t0, t1) / np.linalg.norm(t0) / np.linalg.norm(t1)))
+    assert angle > 60 and sess.tangent_joins(0) == [False]
+    sess.set_continuity(0, None, "C1")
+    c = sess.curves(0)
+    assert sess.tangent_joins(0) == [True]
+    t0 = c[0](c[0].domain[1], 1)
+    t1 = c[1](c[1].domain[0], 1)
+    np.testing.assert_allclose(t0, t1, rtol=1e-9, atol=1e-9 * np.linalg.norm(t0))
+    # one side C0 only: no tangent join
+    sess.set_continuity(0, 1, "C0")
+    assert sess.tangent_joins(0) == [False]
+
+
+def test_finest_level_reproduces_the_segment(corner_model):
+    m = corner_model
+    params = m.proposed
+    segs = m.segments(params)
+    for i, f in enumerate(m.finest_levels(params)):
+        got = m.smoothed_segment(params, i, float(f), "C0")
+        u = np.linspace(*segs[i].domain, 201)
+        ext = np.ptp(segs[i].poles, axis=0).max()
+        assert np.max(np.linalg.norm(got(u) - segs[i](u), axis=1)) < 1e-5 * ext
+
+
+def test_close_points():
+    s = np.linspace(0, 2 * math.pi, 200)
+    X = np.c_[np.cos(s), np.sin(s)][:-3]  # a gap of 3 steps, about 1 % of the length
+    Y, closed = close_points(X)
+    assert closed and np.array_equal(Y[0], Y[-1])
+    ell = np.sum(np.linalg.norm(np.diff(X, axis=0), axis=1))
+    sk = np.r_[0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    untouched = sk <= 0.85 * ell
+    assert np.array_equal(Y[untouched], X[untouched])
+    gap = np.linalg.norm(X[0] - X[-1])
+    assert np.max(np.linalg.norm(Y - X, axis=1)) <= gap + 1e-12
+    half = X[:100]  # a half circle: far from closed
+    Z, closed = close_points(half)
+    assert not closed and np.array_equal(Z, half)
+
+
+def test_real_strokes_rectangle_closes_with_four_segments(shared_data):
+    from core.points_io import read_strokes
+
+    strokes = [s for s in read_strokes(shared_data / "strokes" / "dollar1-s02-s05.jsonl")
+               if s.meta["class"] == "rectangle" and s.meta["subject"] == "s02"][:5]
+    sess = SketchSession()
+    for s in strokes:
+        k = sess.add_stroke(s.xy, s.t)
+        assert sess.closed(k)
+        c = sess.curves(k)
+        assert len(c) == 4, f"rectangle stroke {s.meta} gave {len(c)} segments"
+        assert np.array_equal(c[0].poles[0], c[-1].poles[-1])  # closed exactly
+        for a, b in zip(c[:-1], c[1:]):
+            assert np.array_equal(a.poles[-1], b.poles[0])
+    assert sess.n_strokes == 5 and sess.history_length == 5
+
+
+def test_whole_stroke_level_clipped_and_steps(corner_model):
+    m = corner_model
+    sess = SketchSession()
+    sess._push((m,), (m.initial_state(),))
+    fin = m.finest_levels(m.proposed)
+    sess.set_level(0, None, 99)
+    assert sess.state(0).levels == tuple(float(f) for f in fin)
+    sess.set_level(0, None, 2.5)
+    assert sess.state(0).levels == (min(2.5, fin[0]), min(2.5, fin[1])) and sess.level(0) == 2.5
+    sess.coarser(0)
+    assert sess.level(0) == 2.5 - LEVEL_STEP
+    sess.finer(0, 1)
+    sess.finer(0, 1)
+    assert sess.level(0, 1) == min(2.25 + 2 * LEVEL_STEP, fin[1])
+    sess.set_level(0, 0, -3)
+    assert sess.level(0, 0) == 0.0
+    assert [cv.n_poles for cv in sess.curves(0)][0] == 4  # level 0: one cubic Bezier
+
+
+def test_remove_and_restore_points():
+    X = np.r_[np.c_[np.linspace(0, 100, 80), np.zeros(80)],
+              np.c_[np.full(80, 100.0), np.linspace(0, 100, 80)][1:],
+              np.c_[np.linspace(100, 0, 80), np.full(80, 100.0)][1:]]
+    sess = SketchSession(close_tol=0)
+    sess.add_stroke(X)
+    assert len(sess.state(0).params) == 2
+    sess.set_level(0, 2, 1.0)
+    kept = sess.state(0).levels[2]
+    sess.remove_point(0, 0)
+    st1 = sess.state(0)
+    assert st1.n_segments == 2 and st1.levels[1] == kept  # the untouched segment keeps its level
+    c = sess.curves(0)
+    np.testing.assert_allclose(c[0].poles[0], X[0], atol=1e-9)
+    sess.restore_points(0)
+    assert sess.state(0).n_segments == 3
+    sess.undo()
+    assert sess.state(0) == st1
+
+
+def test_errors_are_clear():
+    sess = SketchSession()
+    with pytest.raises(CurveError, match="at least 4 distinct points"):
+        sess.add_stroke([[0, 0], [1, 1], [0, 0]])
+    assert sess.n_strokes == 0 and not sess.can_undo
+    sess.add_stroke(wave_stroke())
+    with pytest.raises(CurveError, match="stroke index"):
+        sess.set_level(3, None, 1.0)
+    with pytest.raises(CurveError, match="segment index"):
+        sess.set_level(0, 7, 1.0)
+    with pytest.raises(CurveError, match="continuity"):
+        sess.set_continuity(0, 0, "G2")
+    with pytest.raises(CurveError, match="number"):
+        sess.set_level(0, None, "fine")
+    with pytest.raises(CurveError, match="split point"):
+        sess.remove_point(0, 5)
+    with pytest.raises(CurveError, match="plane points"):
+        StrokeModel(np.zeros((10, 3)))
+
+
+OPS = st.lists(
+    st.one_of(
+        st.tuples(st.just("level"), st.sampled_from([None, 0, 1]), st.floats(-1, 9, allow_nan=False)),
+        st.tuples(st.just("coarser"), st.sampled_from([None, 0, 1]), st.just(0)),
+        st.tuples(st.just("finer"), st.sampled_from([None, 0, 1]), st.just(0)),
+        st.tuples(st.just("cont"), st.sampled_from([None, 0, 1]), st.sampled_from(["C0", "C1"])),
+        st.tuples(st.just("undo"), st.just(None), st.just(0)),
+        st.tuples(st.just("redo"), st.just(None), st.just(0)),
+    ),
+    max_size=25,
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(ops=OPS)
+def test_undo_redo_against_a_plain_history(corner_model, ops):
+    """Oracle: a plain list of the states seen, with a cursor (the textbook undo model)."""
+    m = corner_model
+    sess = SketchSession()
+    sess._push((m,), (m.initial_state(),))
+    seen = [sess.state(0)]
+    pos = 0
+    for op, seg, val in ops:
+        before = sess.state(0)
+        if op == "undo":
+            moved = sess.undo()
+            assert moved == (pos > 0) or pos == 0
+            if pos > 0:
+                pos -= 1
+            else:  # the first state is the stroke's addition; one more undo removes the stroke
+                assert sess.n_strokes == 0
+                sess.redo()
+            continue
+        if op == "redo":
+            if pos + 1 < len(seen):
+                assert sess.redo()
+                pos += 1
+            else:
+                assert not sess.redo()
+            continue
+        if op == "level":
+            sess.set_level(0, seg, val)
+        elif op == "coarser":
+            sess.coarser(0, seg)
+        elif op == "finer":
+            sess.finer(0, seg)
+        else:
+            sess.set_continuity(0, seg, val)
+        after = sess.state(0)
+        if after != before:
+            del seen[pos + 1:]
+            seen.append(after)
+            pos += 1
+        assert sess.state(0) == seen[pos]
+    # unwind everything: every state comes back in reverse order
+    for k in range(pos, -1, -1):
+        assert sess.state(0) == seen[k]
+        if k:
+            assert sess.undo()

@@ -1,0 +1,358 @@
+"""GUI steps of the Sketch stroke and Curvature comb commands (run by tests/gui/gui_test.py).
+
+Recorded strokes (../shared/data/strokes, ../shared/data/sketches) are replayed
+as Qt mouse events on the 3D view's GL widget, in real time (the recorded
+times), the way a mouse would send them: the stroke's pixels are mapped into
+the middle of the view.  The checks look at the document the command makes.
+"""
+
+import os
+import statistics
+import time
+
+import FreeCAD as App
+import FreeCADGui as Gui
+from PySide import QtCore, QtGui
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(HERE))), "shared", "data")
+STROKES = os.path.join(DATA, "strokes", "dollar1-s02-s05.jsonl")
+SKETCHES = os.path.join(DATA, "sketches")
+
+
+# ------------------------------------------------------------------ helpers
+def gl_widget():
+    """The widget receiving the 3D view's mouse events (the GL viewport)."""
+    view = Gui.ActiveDocument.ActiveView
+    try:
+        return view.graphicsView().viewport()
+    except Exception:  # noqa: BLE001 - older API
+        pass
+    mw = Gui.getMainWindow()
+    views = [v for v in mw.findChildren(QtGui.QGraphicsView) if v.isVisible()]
+    return views[0].viewport()
+
+
+def _stroke(cls, subject="s02", rep=1):
+    from core.points_io import read_strokes
+
+    for s in read_strokes(STROKES):
+        if s.meta["class"] == cls and s.meta["subject"] == subject and s.meta["rep"] >= rep:
+            return s
+    raise AssertionError(f"no {cls} stroke of {subject}")
+
+
+def screen_map(strokes, widget, fill=0.55):
+    """A function mapping stroke pixels (y down) into the widget (y down), all strokes together."""
+    import numpy as np
+
+    P = np.vstack([s for s in strokes])
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    w, h = widget.width(), widget.height()
+    k = fill * min(w / max(hi[0] - lo[0], 1e-9), h / max(hi[1] - lo[1], 1e-9))
+    mid = (lo + hi) / 2
+
+    def f(xy):
+        return np.c_[w / 2 + k * (xy[:, 0] - mid[0]), h / 2 + k * (xy[:, 1] - mid[1])]
+
+    return f
+
+
+def _mouse(widget, kind, x, y, button, buttons):
+    ev = QtGui.QMouseEvent(kind, QtCore.QPointF(float(x), float(y)), button, buttons, QtCore.Qt.NoModifier)
+    QtGui.QApplication.sendEvent(widget, ev)
+
+
+def replay(t, widget, pix, times=None, speed=1.0):
+    """Press, move through ``pix`` (widget pixels) at the recorded times, release."""
+    L, N = QtCore.Qt.LeftButton, QtCore.Qt.NoButton
+    t0 = time.perf_counter()
+    _mouse(widget, QtCore.QEvent.MouseMove, pix[0][0], pix[0][1], N, QtCore.Qt.NoButton)
+    _mouse(widget, QtCore.QEvent.MouseButtonPress, pix[0][0], pix[0][1], L, L)
+    for k in range(1, len(pix)):
+        if times is not None:
+            due = t0 + (times[k] - times[0]) / 1e3 / speed
+            while time.perf_counter() < due:
+                time.sleep(0.001)
+        _mouse(widget, QtCore.QEvent.MouseMove, pix[k][0], pix[k][1], N, L)
+    _mouse(widget, QtCore.QEvent.MouseButtonRelease, pix[-1][0], pix[-1][1], L, N)
+    t.process(3)
+
+
+def key(widget, k, text=""):
+    for kind in (QtCore.QEvent.KeyPress, QtCore.QEvent.KeyRelease):
+        QtGui.QApplication.sendEvent(widget, QtGui.QKeyEvent(kind, k, QtCore.Qt.NoModifier, text))
+    t_process()
+
+
+def t_process():
+    for _ in range(3):
+        QtGui.QApplication.processEvents()
+
+
+def new_doc(t, name):
+    doc = App.newDocument(name)
+    t.process(5)
+    Gui.ActiveDocument.ActiveView.viewTop()
+    Gui.ActiveDocument.ActiveView.setCameraType("Orthographic")
+    t.process(3)
+    return doc
+
+
+def open_panel(t):
+    t.run_command("Sketchwb_SketchStroke")
+    return t.panel()
+
+
+def constraint_kinds(sk):
+    return [c.Type for c in sk.Constraints]
+
+
+# --------------------------------------------------------------------- steps
+def step_sketch_rectangle_pads(t):
+    import numpy as np
+
+    doc = t.sketch_doc = new_doc(t, "SketchStroke")
+    t.check(Gui.isCommandActive("Sketchwb_SketchStroke"), "Sketch stroke active with an empty selection")
+    before = t.doc_state(doc)
+    p = open_panel(t)
+    t.say(f"drawing plane: {p.plane.description}, normal {p.plane.n.tolist()}")
+    t.check(np.allclose(np.abs(p.plane.n), [0, 0, 1]), f"top view, nothing selected: the XY plane ({p.plane.description})")
+    w = gl_widget()
+    s = _stroke("rectangle")
+    m = screen_map([s.xy], w)
+    replay(t, w, m(s.xy), s.t)
+    sess = p.session
+    t.check(sess.n_strokes == 1, f"one stroke recorded ({sess.n_strokes})")
+    if sess.n_strokes:
+        n_pts = sess.model(0).raw.shape[0]
+        t.check(n_pts >= 0.9 * len(s.xy), f"the stroke got {n_pts} of {len(s.xy)} replayed samples")
+        t.check(sess.closed(0), "rectangle stroke closed (end snapped to start)")
+        t.check(sess.state(0).n_segments == 4, f"rectangle: 4 segments ({sess.state(0).n_segments})")
+        t.say(f"measured: rectangle stroke ({n_pts} samples) end -> segments shown {p.last_stroke_ms:.0f} ms")
+    t.check(t.doc_state(doc) == before, "panel open with a stroke: document unchanged")
+    t.shot("sketch_01_rectangle", "Sketch stroke: a replayed $1 rectangle (grey), its 4 segments (blue/orange), "
+           "3 proposed points (red)")
+    p.select(0, None)
+    p.set_level(2.0)
+    t.click("ok")
+    t.check(not Gui.Control.activeDialog(), "OK closed the Sketch stroke panel")
+    after = t.doc_state(doc)
+    t.check(after[2] == before[2] + 1 and after[1][0] == "Sketch stroke", f"one undo step ({after[1][:2]})")
+    sk = doc.getObject("SketchStroke")
+    t.check(sk is not None, "sketch SketchStroke created")
+    if sk is None:
+        return
+    t.check(len(sk.Geometry) == 4, f"4 B-spline geometries ({len(sk.Geometry)})")
+    t.check(all(type(g).__name__ == "BSplineCurve" for g in sk.Geometry), "geometry is B-splines")
+    t.check(constraint_kinds(sk) == ["Coincident"] * 4, f"3 join + 1 closing coincident ({constraint_kinds(sk)})")
+    t.check(sk.solve() == 0, "sketch solves (solve() == 0)")
+    body = doc.addObject("PartDesign::Body", "Body")
+    body.addObject(sk)
+    pad = body.newObject("PartDesign::Pad", "Pad")
+    pad.Profile = sk
+    pad.Length = 10
+    doc.recompute()
+    ok = pad.isValid() and pad.Shape.isValid() and len(pad.Shape.Solids) == 1 and pad.Shape.Volume > 0
+    t.check(ok, f"the closed stroke pads to a valid solid (volume {pad.Shape.Volume:.1f})")
+    Gui.SendMsgToActiveView("ViewFit")
+    Gui.ActiveDocument.ActiveView.viewIsometric()
+    t.shot("sketch_02_pad", "the rectangle stroke's sketch padded in Part Design")
+    Gui.ActiveDocument.ActiveView.viewTop()
+    doc.undo()  # the Pad and Body stay; nothing else to check here
+
+
+def step_sketch_edit_keys_undo_c1(t):
+    import numpy as np
+
+    doc = new_doc(t, "SketchEdit")
+    before = t.doc_state(doc)
+    p = open_panel(t)
+    w = gl_widget()
+    s = _stroke("star")
+    m = screen_map([s.xy], w)
+    replay(t, w, m(s.xy), s.t)
+    sess = p.session
+    if not t.check(sess.n_strokes == 1, "star stroke recorded"):
+        t.click("cancel")
+        return
+    n = sess.state(0).n_segments
+    t.check(n == 5, f"star: 5 segments ({n})")
+    p.select(0, 1)
+    L0 = sess.level(0, 1)
+    w.setFocus()
+    key(w, QtCore.Qt.Key_Minus, "-")
+    t.check(abs(sess.level(0, 1) - (L0 - 0.25)) < 1e-9, f"key '-' in the view: segment 2 coarser ({L0} -> {sess.level(0, 1)})")
+    t.widget(QtGui.QPushButton, "sketchwbCoarser").click()
+    t.check(abs(sess.level(0, 1) - (L0 - 0.5)) < 1e-9, f"Coarser button: coarser again ({sess.level(0, 1)})")
+    key(w, QtCore.Qt.Key_Plus, "+")
+    plus = abs(sess.level(0, 1) - (L0 - 0.25)) < 1e-9
+    if not plus:  # '+' is Shift+'=' on a US keyboard: Coin may name it EQUAL
+        key(w, QtCore.Qt.Key_Equal, "=")
+    t.check(abs(sess.level(0, 1) - (L0 - 0.25)) < 1e-9, f"key '+' (or '=') in the view: finer (plus key: {plus})")
+    for _ in range(3):
+        key(w, QtCore.Qt.Key_Z, "z")
+    t.check(abs(sess.level(0, 1) - L0) < 1e-9, "Z three times: undo back to the first level")
+    key(w, QtCore.Qt.Key_Y, "y")
+    t.check(abs(sess.level(0, 1) - (L0 - 0.25)) < 1e-9, "Y: redo")
+    slider = t.widget(QtGui.QSlider, "sketchwbSegmentLevel")
+    slider.setValue(100)
+    t.check(abs(sess.level(0, 1) - 1.0) < 1e-9, "segment slider sets level 1.00")
+    p.select(0, None)
+    t.widget(QtGui.QSlider, "sketchwbStrokeLevel").setValue(250)
+    t.check(all(abs(L - min(2.5, f)) < 1e-9 for L, f in zip(sess.state(0).levels, sess.model(0).finest_levels(sess.state(0).params))),
+            f"stroke slider: every segment at 2.5 ({sess.state(0).levels})")
+    combo = t.widget(QtGui.QComboBox, "sketchwbSegmentContinuity")
+    for i in range(n):
+        p.select(0, i)
+        combo.setCurrentIndex(combo.findText("C1"))
+    t.check(sess.state(0).continuity == ("C1",) * n, "C1 chosen for every segment")
+    steps = sess.history_length
+    t.check(steps >= 8, f"{steps} editing steps in the history")
+    t.check(t.doc_state(doc) == before, "editing changed nothing in the document")
+    t.shot("sketch_03_star_c1", "Sketch stroke: star at level 2.5, all segments C1 (tangent joins), segment 5 selected")
+    t.click("ok")
+    sk = doc.getObject("SketchStroke")
+    t.check(sk is not None and len(sk.Geometry) == n, "star sketch created with one geometry per segment")
+    if sk is not None:
+        kinds = constraint_kinds(sk)
+        want = ["Tangent"] * (n - 1) + (["Coincident"] if sess.closed(0) else [])
+        t.check(kinds == want, f"tangent constraints at the C1 joins ({kinds})")
+        t.check(sk.solve() == 0, "star sketch solves")
+        # solving moved nothing: the geometry is what the panel showed
+        curves = sess.curves(0)
+        dev = max(float(np.max(np.abs(np.array([[q.x, q.y] for q in g.getPoles()]) - c.poles)))
+                  for g, c in zip(sk.Geometry, curves))
+        t.check(dev < 1e-6, f"solver kept the geometry (max pole change {dev:.2g})")
+    # Cancel: the document as it was
+    state = t.doc_state(doc)
+    p = open_panel(t)
+    replay(t, w, m(s.xy), None)
+    t.check(p.session.n_strokes == 1, "a stroke drawn before Cancel")
+    t.click("cancel")
+    t.check(t.doc_state(doc) == state and not Gui.Control.activeDialog(), "Cancel left the document unchanged")
+    sg = Gui.ActiveDocument.ActiveView.getSceneGraph()
+    names = [sg.getChild(i).getName() for i in range(sg.getNumChildren())]
+    t.check(not any(str(nm).startswith("Sketchwb") for nm in names), "overlays removed on Cancel")
+
+
+def step_sketch_scap_several_strokes_escape(t):
+    import numpy as np
+
+    from core.sketch_io import read_scap
+
+    doc = new_doc(t, "SketchScap")
+    sk_data = read_scap(os.path.join(SKETCHES, "handdrawn_SA_cluster.scap"))
+    p = open_panel(t)
+    w = gl_widget()
+    m = screen_map([s.xy for s in sk_data.strokes], w, fill=0.7)
+    for s in sk_data.strokes:
+        pix = m(s.xy)
+        times = 8.0 * np.arange(len(pix))  # the file has no times: 125 samples a second
+        replay(t, w, pix, times)
+    sess = p.session
+    t.check(sess.n_strokes == len(sk_data.strokes), f"{len(sk_data.strokes)} strokes in a row ({sess.n_strokes})")
+    n_seg = sum(sess.state(k).n_segments for k in range(sess.n_strokes))
+    t.shot("sketch_04_scap", f"Sketch stroke: the {len(sk_data.strokes)} strokes of handdrawn.scap replayed, "
+           f"{n_seg} segments")
+    t.say("measured: stroke end -> segments shown (ms): " + " ".join(f"{x:.0f}" for x in p.stroke_ms))
+    # a long stroke: every stroke of baobab.scap's biggest cluster end to end (one pen path)
+    bao = read_scap(os.path.join(SKETCHES, "baobab.scap"))
+    cl = max(bao.clusters().values(), key=lambda v: sum(len(s.xy) for s in v))
+    path = np.vstack([s.xy for s in cl])
+    mb = screen_map([path], w, fill=0.7)
+    replay(t, w, mb(path), None)
+    if sess.n_strokes == len(sk_data.strokes) + 1:
+        t.say(f"measured: long stroke ({sess.model(sess.n_strokes - 1).raw.shape[0]} samples) end -> segments shown "
+              f"{p.last_stroke_ms:.0f} ms")
+        sess.undo()  # not wanted in the sketch
+        p.update_view()
+    w.setFocus()
+    key(w, QtCore.Qt.Key_Escape)
+    t.wait(300)
+    t.check(not Gui.Control.activeDialog(), "Escape in the view ended the command")
+    sk = doc.getObject("SketchStroke")
+    t.check(sk is not None and len(sk.Geometry) == n_seg, f"Escape committed every stroke: {n_seg} geometries")
+    if sk is not None:
+        t.check(sk.solve() == 0, "several-stroke sketch solves")
+        t.sketch_for_comb = sk
+
+
+def step_sketch_on_face(t):
+    import numpy as np
+
+    doc = new_doc(t, "SketchFace")
+    box = doc.addObject("Part::Box", "Box")
+    box.Length, box.Width, box.Height = 60, 40, 12
+    doc.recompute()
+    Gui.SendMsgToActiveView("ViewFit")
+    t.process(3)
+    t.select(box, "Face6")  # the top face, z = 12
+    p = open_panel(t)
+    t.check(abs(p.plane.o[2] - 12) < 1e-9 and np.allclose(p.plane.n, [0, 0, 1]), f"plane of the top face ({p.plane.description})")
+    w = gl_widget()
+    s = _stroke("circle")
+    m = screen_map([s.xy], w, fill=0.3)
+    replay(t, w, m(s.xy), s.t)
+    t.check(p.session.n_strokes == 1, f"stroke drawn over the face recorded ({p.session.n_strokes}; "
+            "the Qt filter takes the press before the selection)")
+    t.widget(QtGui.QComboBox, "sketchwbStrokeOutput").setCurrentIndex(1)  # Part wires
+    t.click("ok")
+    objs = [o for o in doc.Objects if o.Name.startswith("SketchStroke")]
+    t.check(len(objs) == 1 and objs[0].TypeId == "Part::Feature", "Part wire output")
+    if objs:
+        bb = objs[0].Shape.BoundBox
+        t.check(abs(bb.ZMin - 12) < 1e-6 and abs(bb.ZMax - 12) < 1e-6, f"the wire lies on the face (z {bb.ZMin:.6g}..{bb.ZMax:.6g})")
+    t.shot("sketch_05_face", "a circle stroke drawn on the box's top face, output as a Part wire")
+    t.select(box, "Edge1")
+    t.clear_report()
+    t.run_command("Sketchwb_SketchStroke")
+    text = t.report_text()
+    t.check("select a sketch, a planar face, or nothing" in text and not Gui.Control.activeDialog(),
+            f"an edge selected: the report view says what to select ({text.strip()[-120:]!r})")
+
+
+def step_curvature_comb(t):
+    sk = getattr(t, "sketch_for_comb", None)
+    if sk is None:
+        t.check(False, "no sketch for the comb (an earlier step failed)")
+        return
+    doc = sk.Document
+    App.setActiveDocument(doc.Name)
+    Gui.ActiveDocument = Gui.getDocument(doc.Name)
+    Gui.SendMsgToActiveView("ViewFit")
+    before = t.doc_state(doc)
+    t.select(sk)
+    t.check(Gui.isCommandActive("Sketchwb_CurvatureComb"), "Curvature comb active with a sketch selected")
+    t.run_command("Sketchwb_CurvatureComb")
+    p = t.panel()
+    n_edges = len(sk.Shape.Edges)
+    t.check(p.overlay.n_teeth == 100 * n_edges, f"100 teeth per edge ({p.overlay.n_teeth} for {n_edges} edges)")
+    dens = t.widget(QtGui.QSpinBox, "sketchwbCombDensity")
+    dens.setValue(40)
+    t.check(p.overlay.n_teeth == 40 * n_edges, "density 40: the overlay follows")
+    scale = t.widget(QtGui.QSlider, "sketchwbCombScale")
+    times = []
+    for v in range(0, 60, 5):
+        scale.setValue(v)
+        times.append(p.last_update_ms)
+    t.check(abs(p.factor - 10 ** (55 / 50)) < 1e-9, f"scale factor x{p.factor:.3g}")
+    t.say(f"measured: comb update ({n_edges} edges x 40 teeth) median {statistics.median(times):.1f} ms")
+    plot = t.widget(QtGui.QLabel, "sketchwbCurvaturePlot")
+    t.check(plot.pixmap() is not None and not plot.pixmap().isNull(), "curvature plot shown (matplotlib)")
+    scale.setValue(20)
+    t.shot("sketch_06_comb", "Curvature comb on the handdrawn sketch (40 teeth per edge) and the curvature plot")
+    with open(os.path.join(os.environ.get("SKETCHWB_SCREENSHOTS", "/tmp"), "sketch_07_plot.png"), "wb") as f:
+        f.write(p.plot_png)
+    ok, _cancel = t.task_buttons()
+    box = [b for b in Gui.getMainWindow().findChildren(QtGui.QDialogButtonBox) if b.isVisible()
+           and b.button(QtGui.QDialogButtonBox.Close) is not None]
+    if box:
+        box[0].button(QtGui.QDialogButtonBox.Close).click()
+        t.process(5)
+    t.check(not Gui.Control.activeDialog(), "Close ended the comb panel")
+    t.check(t.doc_state(doc) == before, "the comb changed nothing in the document")
+
+
+STEPS = [step_sketch_rectangle_pads, step_sketch_edit_keys_undo_c1, step_sketch_scap_several_strokes_escape,
+         step_sketch_on_face, step_curvature_comb]

@@ -1,0 +1,477 @@
+"""GUI steps of the Segment, Smooth segment and Remove knots commands (run by gui_test.py).
+
+Each step drives a command through its task panel the way a user would (the
+selection, the widgets by object name, OK / Cancel) and checks the document
+after it: one undo step, Cancel leaves objects and undo stack as they were,
+the source edge untouched.  Geometry is checked against OpenCASCADE's own
+evaluation (``valueAt``, ``tangentAt``, ``distToShape``); the live updates
+(segmentation threshold, segment level, knot-removal readout) are timed and
+printed as ``measured:`` lines.
+"""
+
+import math
+import statistics
+import time
+
+import FreeCAD as App
+import FreeCADGui as Gui
+from PySide import QtCore, QtGui
+
+CTX = {}
+
+
+def _vec(p):
+    return (p.x, p.y, p.z)
+
+
+def _dist(a, b):
+    return math.sqrt(sum((x - y) ** 2 for x, y in zip(_vec(a), _vec(b))))
+
+
+def _poles(obj):
+    return [tuple(p) for p in obj.Shape.Edge1.Curve.getPoles()]
+
+
+def _zigzag():
+    import numpy as np
+
+    from core.bspline import BSplineCurve, uniform_knots
+
+    rng = np.random.default_rng(3)
+    m = 2**6 + 3
+    u = np.linspace(0.0, 1.0, m)
+    x = np.interp(u, [0, 1 / 3, 2 / 3, 1], [0, 20, 20, 40])
+    y = np.interp(u, [0, 1 / 3, 2 / 3, 1], [0, 0, 20, 20])
+    return BSplineCurve(3, uniform_knots(2**6), np.c_[x, y] + 0.1 * rng.standard_normal((m, 2)))
+
+
+def _panel(t, cls_name):
+    """The open panel of this class (panels other steps may have left are ignored)."""
+    from freecad_sketchwb.gui.panel_base import open_panels
+
+    mine = [p for p in open_panels() if type(p).__name__ == cls_name]
+    if len(mine) != 1:
+        raise AssertionError(f"expected one open {cls_name}, found {len(mine)}")
+    return mine[0]
+
+
+def _zoom(t, steps):
+    """Fit the view, then zoom in ``steps`` times about its centre (the middle of the zig-zag)."""
+    Gui.SendMsgToActiveView("ViewFit")
+    view = Gui.ActiveDocument.ActiveView
+    for _ in range(steps):
+        view.zoomIn()
+    t.process(3)
+
+
+def step_wb_scene(t):
+    from freecad_sketchwb import part_bridge as pb
+
+    if Gui.Control.activeDialog():  # a dialog an earlier step left open would block the commands
+        t.say("closing a task dialog left open before these steps")
+        Gui.Control.closeDialog()
+        t.process(3)
+    CTX.clear()
+    doc = App.newDocument("WbTest")
+    CTX["doc"] = doc
+    CTX["curve"] = _zigzag()
+    stroke = doc.addObject("Part::Feature", "Zigzag")
+    stroke.Shape = pb.to_part_edge(CTX["curve"])
+    box = doc.addObject("Part::Box", "Box")
+    box.Placement.Base = App.Vector(30, -10, 0)
+    box.Length = box.Width = box.Height = 5
+    doc.recompute()
+    CTX["stroke"], CTX["box"] = stroke, box
+    Gui.ActiveDocument.ActiveView.viewTop()
+    Gui.SendMsgToActiveView("ViewFit")
+    combo = t.mw.findChild(QtGui.QDockWidget, "Combo View")
+    if combo is not None:
+        t.mw.resizeDocks([combo], [420], QtCore.Qt.Horizontal)
+    t.process(5)
+    cmds = Gui.listCommands()
+    for n in ("Sketchwb_Segment", "Sketchwb_SmoothSegment", "Sketchwb_RemoveKnots"):
+        t.check(n in cmds, f"command {n} registered")
+    bars = [b for b in t.mw.findChildren(QtGui.QToolBar) if b.windowTitle() == "Sketchwb" or b.objectName() == "Sketchwb"]
+    texts = [a.text() for b in bars for a in b.actions()]
+    t.check(all(x in texts for x in ("Segment", "Smooth segment", "Remove knots")), f"toolbar has the three: {texts}")
+
+
+def _icons_sheet(t):
+    import os
+
+    from freecad_sketchwb.gui.resources import icon_path
+
+    names = ["segment", "smooth_segment", "remove_knots"]
+    img = QtGui.QImage(80 * len(names), 80, QtGui.QImage.Format_ARGB32)
+    img.fill(QtGui.QColor("white"))
+    painter = QtGui.QPainter(img)
+    for i, n in enumerate(names):
+        pm = QtGui.QIcon(icon_path(n)).pixmap(64, 64)
+        t.check(not pm.isNull(), f"icon {n}.svg renders")
+        painter.drawPixmap(8 + 80 * i, 8, pm)
+    painter.end()
+    shots = os.path.dirname(t.log.name)
+    img.save(os.path.join(shots, "wb_00_icons.png"))
+    t.shots.append({"file": "wb_00_icons.png", "shows": "icons: " + ", ".join(names)})
+
+
+def step_wb_wrong_selection(t):
+    doc, box = CTX["doc"], CTX["box"]
+    Gui.Selection.clearSelection()
+    t.process(2)
+    for n in ("Sketchwb_Segment", "Sketchwb_SmoothSegment", "Sketchwb_RemoveKnots"):
+        t.check(not Gui.isCommandActive(n), f"{n} inactive with nothing selected")
+    before = t.doc_state(doc)
+    for n, word in (("Sketchwb_Segment", "Segment"), ("Sketchwb_SmoothSegment", "Smooth segment"),
+                    ("Sketchwb_RemoveKnots", "Remove knots")):
+        t.clear_report()
+        t.select(box, "Face1")
+        t.run_command(n)
+        text = t.report_text()
+        t.check(f"sketchwb {word}:" in text and "select" in text and "Traceback" not in text,
+                f"{n} on a face says what to select: {text.strip()[-150:]!r}")
+        t.check(not Gui.Control.activeDialog(), f"{n} on a face opens no task panel")
+    t.check(t.doc_state(doc) == before, "wrong selections changed nothing")
+    Gui.Selection.clearSelection()
+
+
+def _segment_widgets(t):
+    return (t.widget(QtGui.QSlider, "sketchwbSegmentThresholdSlider"),
+            t.widget(QtGui.QDoubleSpinBox, "sketchwbSegmentThreshold"),
+            t.widget(QtGui.QListWidget, "sketchwbSegmentList"),
+            t.widget(QtGui.QComboBox, "sketchwbSegmentMethod"))
+
+
+def step_wb_segment_live(t):
+    from core.segmentation import segment
+
+    doc, stroke = CTX["doc"], CTX["stroke"]
+    before = t.doc_state(doc)
+    src = _poles(stroke)
+    t.select(stroke, "Edge1")
+    t.check(Gui.isCommandActive("Sketchwb_Segment"), "Segment active with an edge selected")
+    t.run_command("Sketchwb_Segment")
+    t.check(Gui.Control.activeDialog(), "Segment opened its task panel")
+    t.check(t.previews() == 1, "Segment preview in the 3D view")
+    Gui.Selection.clearSelection()
+    panel = _panel(t, "SegmentTaskPanel")
+    slider, spin, lst, method = _segment_widgets(t)
+    t.check(abs(spin.value() - 40 / 180) < 1e-3, f"default threshold 40 degrees ({spin.value():.3f})")
+    want = segment(CTX["curve"], "multiscale", round(spin.value(), 6)).params
+    t.check(lst.count() == len(want) == 2, f"list shows the 2 proposed corners ({lst.count()})")
+    t.check(panel.preview.n_accepted == 2 and panel.preview.n_removed == 0 and panel.preview.n_segments == 3,
+            "markers: 2 accepted, 3 segments drawn")
+    t.shot("wb_01_segment_panel", "Segment panel on the zig-zag: 2 proposed corners (red markers), 3 segments "
+           "in alternating colours")
+    # the list follows the threshold, every step, and matches the core on the same curve
+    ok, times = True, []
+    for v in list(range(20, 400, 19)) + [222]:
+        t0 = time.perf_counter()
+        slider.setValue(v)
+        times.append((time.perf_counter() - t0) * 1e3)
+        want = segment(CTX["curve"], "multiscale", round(v / 1000, 6)).params
+        got = [float(lst.item(i).data(QtCore.Qt.UserRole)) for i in range(lst.count())]
+        ok &= got == [float(x) for x in want] and abs(spin.value() - v / 1000) < 1e-9
+        ok &= panel.preview.n_accepted + panel.preview.n_removed == len(want)
+    t.check(ok, "each threshold step: list and markers = core segmentation at that threshold")
+    t.say(f"measured: Segment threshold step (segmentation of a 67-pole curve + list + Coin markers): "
+          f"median {statistics.median(times):.1f} ms, max {max(times):.1f} ms over {len(times)} steps")
+    slider.setValue(60)
+    n_low = lst.count()
+    t.check(n_low >= 2, f"a low threshold (10.8 degrees) proposes {n_low} points")
+    t.shot("wb_02_segment_low_threshold", f"Segment panel, threshold 0.06 (10.8 degrees): {n_low} points proposed")
+    # the user's removal survives a threshold change
+    slider.setValue(222)
+    panel.set_checked(0, False)
+    t.check(panel.preview.n_accepted == 1 and panel.preview.n_removed == 1, "unchecked point drawn as removed")
+    slider.setValue(250)
+    t.check(lst.count() == 2 and lst.item(0).checkState() == QtCore.Qt.Unchecked,
+            "removal kept when the threshold moves")
+    method.setCurrentIndex(method.findText("thesis"))
+    t.check(lst.count() == len(segment(CTX["curve"], "thesis").params), f"thesis method: {lst.count()} points")
+    method.setCurrentIndex(method.findText("multiscale"))
+    t.check(abs(spin.value() - 40 / 180) < 1e-3, "method change resets the threshold to its default")
+    t.check(t.doc_state(doc) == before, "Segment panel open: document unchanged")
+    t.click("cancel")
+    t.check(not Gui.Control.activeDialog() and t.previews() == 0, "Segment panel and preview gone on Cancel")
+    t.check(t.doc_state(doc) == before, "Segment + Cancel left objects and undo stack as they were")
+    t.check(_poles(stroke) == src, "source edge untouched")
+
+
+def step_wb_segment_ok(t):
+    doc, stroke = CTX["doc"], CTX["stroke"]
+    before = t.doc_state(doc)
+    src = _poles(stroke)
+    t.select(stroke, "Edge1")
+    t.run_command("Sketchwb_Segment")
+    Gui.Selection.clearSelection()
+    panel = _panel(t, "SegmentTaskPanel")
+    slider, spin, lst, method = _segment_widgets(t)
+    panel.set_checked(1, False)
+    t.shot("wb_03_segment_removed", "Segment panel: second corner unchecked (grey cross), 2 segments drawn")
+    panel.set_checked(1, True)
+    want = [float(lst.item(i).data(QtCore.Qt.UserRole)) for i in range(lst.count())]
+    t.click("ok")
+    seg = doc.getObject("Segment")
+    t.check(seg is not None and seg.isValid(), "Segment object created and valid")
+    t.check(list(seg.AcceptedParameters) == want and not seg.FollowProposal,
+            f"AcceptedParameters = the checked list {list(seg.AcceptedParameters)}")
+    E = seg.Shape.Edges
+    S = stroke.Shape.Edge1
+    t.check(len(E) == 3, f"one edge per segment ({len(E)})")
+    joined = all(_dist(E[i].valueAt(E[i].LastParameter), S.valueAt(u)) < 1e-12 and
+                 _dist(E[i + 1].valueAt(E[i + 1].FirstParameter), S.valueAt(u)) < 1e-12 for i, u in enumerate(want))
+    t.check(joined, "segments meet at the source's points at the split parameters (OCC evaluation)")
+    after = t.doc_state(doc)
+    t.check(after[2] == before[2] + 1 and after[1][0] == "Segment", f"one undo step 'Segment' ({after[1][:2]})")
+    t.check(_poles(stroke) == src, "source edge untouched")
+    stroke.Visibility = False
+    t.shot("wb_04_segment_result", "Segment result: a wire of 3 edges (the source hidden)")
+    stroke.Visibility = True
+    doc.undo()
+    t.process(3)
+    t.check(doc.getObject("Segment") is None, "undo removes the Segment")
+    doc.redo()
+    t.process(3)
+    t.check(doc.getObject("Segment") is not None, "redo brings it back")
+    CTX["segment"] = doc.getObject("Segment")
+    # edit mode: the object's list comes back; Cancel changes nothing
+    state = t.doc_state(doc)
+    Gui.ActiveDocument.setEdit(CTX["segment"].Name, 0)
+    t.process(5)
+    slider, spin, lst, method = _segment_widgets(t)
+    t.check(lst.count() == 2 and all(lst.item(i).checkState() == QtCore.Qt.Checked for i in range(2)),
+            "edit panel shows the accepted list")
+    _panel(t, "SegmentTaskPanel").set_checked(0, False)
+    t.click("cancel")
+    t.check(t.doc_state(doc) == state and len(CTX["segment"].AcceptedParameters) == 2, "edit + Cancel changed nothing")
+
+
+def step_wb_smooth_segment(t):
+    doc, seg = CTX["doc"], CTX["segment"]
+    before = t.doc_state(doc)
+    seg_curves = [e.Curve.getPoles() for e in seg.Shape.Edges]
+    t.clear_report()
+    t.select(seg, "Edge1")
+    Gui.Selection.addSelection(doc.Name, seg.Name, "Edge2")
+    t.run_command("Sketchwb_SmoothSegment")
+    text = t.report_text()
+    t.check("sketchwb Smooth segment:" in text and "select one edge" in text and not Gui.Control.activeDialog(),
+            f"two edges selected: the report says to select one ({text.strip()[-120:]!r})")
+    t.select(seg, "Edge2")
+    t.run_command("Sketchwb_SmoothSegment")
+    t.check(Gui.Control.activeDialog() and t.previews() == 1, "Smooth segment panel and preview opened")
+    Gui.Selection.clearSelection()
+    panel = _panel(t, "SmoothSegmentTaskPanel")
+    slider = t.widget(QtGui.QSlider, "sketchwbSegLevelSlider")
+    combo = t.widget(QtGui.QComboBox, "sketchwbSegContinuity")
+    t.check([combo.itemText(i) for i in range(combo.count())] == ["C0", "C1"], "continuity C0 or C1 only")
+    fin = panel.session.finest
+    t.check(slider.maximum() == fin * 100, f"slider over the segment's levels 0..{fin}")
+    combo.setCurrentIndex(combo.findText("C1"))
+    times, ok = [], True
+    for v in range(100, 400, 15):
+        t0 = time.perf_counter()
+        slider.setValue(v)
+        times.append((time.perf_counter() - t0) * 1e3)
+        new = panel.preview_curve
+        ok &= new.n_poles == 2 ** math.ceil(v / 100) + 3 and panel.preview.n_points > 0
+    t.check(ok, "each slider step redraws the preview with 2**ceil(L) + 3 poles")
+    t.say(f"measured: Smooth segment slider step (segment of {seg.Shape.Edge2.Curve.NbPoles} poles, "
+          f"refit level {fin}): median {statistics.median(times):.1f} ms, max {max(times):.1f} ms")
+    slider.setValue(250)
+    t.wait(400)
+    exact = panel.result.segments[1]
+    t.check(panel.result.level == 2.5 and "mm" in panel.deviation_label.text(),
+            f"deviation shown once the slider rests: {panel.deviation_label.text()!r}")
+    import numpy as np
+
+    t.check(np.allclose(exact.poles, panel.preview_curve.poles, rtol=0, atol=1e-9),
+            "preview (from the cached refit) = the exact smoothing")
+    _zoom(t, 2)
+    t.shot("wb_05_smooth_segment_panel", "Smooth segment panel: middle segment at level 2.5, C1 (orange preview)")
+    t.check(t.doc_state(doc) == before, "Smooth segment panel open: document unchanged")
+    t.click("cancel")
+    t.check(t.doc_state(doc) == before and t.previews() == 0, "Smooth segment + Cancel changed nothing")
+    t.select(seg, "Edge2")
+    t.run_command("Sketchwb_SmoothSegment")
+    Gui.Selection.clearSelection()
+    t.widget(QtGui.QSlider, "sketchwbSegLevelSlider").setValue(250)
+    t.click("ok")
+    ss = doc.getObject("SmoothSegment")
+    t.check(ss is not None and ss.isValid(), "Smooth segment object created and valid")
+    t.check((ss.Level, ss.Continuity, ss.PoleCount) == (2.5, "C1", 11),
+            f"Level/Continuity/Poles = {(ss.Level, ss.Continuity, ss.PoleCount)}")
+    E = ss.Shape.Edges
+    c1 = all(_dist(a.valueAt(a.LastParameter), b.valueAt(b.FirstParameter)) < 1e-12 and
+             _dist(a.tangentAt(a.LastParameter), b.tangentAt(b.FirstParameter)) < 1e-9 for a, b in zip(E[:-1], E[1:]))
+    t.check(c1, "joins C1 by OCC's tangentAt")
+    after = t.doc_state(doc)
+    t.check(after[2] == before[2] + 1 and after[1][0] == "Smooth segment", f"one undo step ({after[1][:2]})")
+    t.check([e.Curve.getPoles() for e in seg.Shape.Edges] == seg_curves, "the Segment object untouched")
+    seg.Visibility = False
+    CTX["stroke"].Visibility = False
+    t.shot("wb_06_smooth_segment_result", "Smooth segment result: the middle segment smoothed, C1 joins")
+    _zoom(t, 0)
+    seg.Visibility = True
+    CTX["stroke"].Visibility = True
+
+
+def step_wb_remove_knots(t):
+    from freecad_sketchwb.gui.remove_knots_panel import DEBOUNCE_MS, FAST_MS
+    doc, stroke = CTX["doc"], CTX["stroke"]
+    before = t.doc_state(doc)
+    src = _poles(stroke)
+    t.select(stroke, "Edge1")
+    t.run_command("Sketchwb_RemoveKnots")
+    t.check(Gui.Control.activeDialog() and t.previews() == 1, "Remove knots panel and preview opened")
+    Gui.Selection.clearSelection()
+    panel = _panel(t, "RemoveKnotsTaskPanel")
+    mode = t.widget(QtGui.QComboBox, "sketchwbRkMode")
+    count = t.widget(QtGui.QSpinBox, "sketchwbRkCount")
+    tol = t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance")
+    method = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
+    readout = t.widget(QtGui.QLabel, "sketchwbRkReadout")
+    t.check(panel.wait_idle(), "first removal finished")
+    # by count, standard: the readout follows every value; time it
+    mode.setCurrentIndex(mode.findText("count"))
+    method.setCurrentIndex(method.findText("standard"))
+    panel.wait_idle()
+    times, ok = [], True
+    for n in (2, 5, 8, 12, 16, 20):
+        t0 = time.perf_counter()
+        count.setValue(n)
+        shown_computing = readout.text() == "computing..."
+        panel.wait_idle(hurry=False)  # as a user sees it: debounce included
+        times.append((time.perf_counter() - t0) * 1e3)
+        ok &= shown_computing and f"Poles: 67 -> {67 - n}" in readout.text()
+        ok &= panel.result.curve.n_poles == 67 - n and panel.preview.n_points > 0
+    t.check(ok, "each count value: 'computing...' at once, then poles 67 -> 67 - n")
+    t.say(f"measured: Remove knots readout update, value change to readout shown (count mode, standard method, "
+          f"67 poles, debounce {DEBOUNCE_MS} ms once a run took > {FAST_MS:g} ms): median {statistics.median(times):.0f} ms, "
+          f"max {max(times):.0f} ms; last core run {panel.last_compute_ms:.0f} ms")
+    # by tolerance, least squares: slower, debounced
+    mode.setCurrentIndex(mode.findText("tolerance"))
+    method.setCurrentIndex(method.findText("lsq"))
+    t0 = time.perf_counter()
+    tol.setValue(0.25)
+    t.check(readout.text() == "computing...", "tolerance change: 'computing...' shown")
+    t.check(panel.wait_idle(hurry=False), "removal within 0.25 mm finished")
+    lsq_ms = (time.perf_counter() - t0) * 1e3
+    res = panel.result
+    t.say(f"measured: Remove knots readout update (tolerance 0.25 mm, lsq): {lsq_ms:.0f} ms "
+          f"(core {panel.last_compute_ms:.0f} ms), poles 67 -> {res.poles_after}")
+    t.check(res.max_deviation <= 0.25 and res.poles_after < 67 and "Max deviation" in readout.text(),
+            f"readout: {readout.text()!r}")
+    # several quick changes: only the last one is shown
+    for v in (0.3, 0.35, 0.4):
+        tol.setValue(v)
+    panel.wait_idle()
+    t.check(panel._shown_key == panel.settings() and abs(panel._shown_key[2] - 0.4) < 1e-12,
+            "after quick changes the readout shows the last value")
+    tol.setValue(0.25)
+    panel.wait_idle()
+    _zoom(t, 2)
+    t.shot("wb_07_remove_knots_panel", f"Remove knots panel: tolerance 0.25 mm, lsq: 67 -> {res.poles_after} poles; "
+           "orange preview, knots as markers")
+    t.check(t.doc_state(doc) == before, "Remove knots panel open: document unchanged")
+    t.click("cancel")
+    t.check(t.doc_state(doc) == before and t.previews() == 0, "Remove knots + Cancel changed nothing")
+    # OK
+    t.select(stroke, "Edge1")
+    t.run_command("Sketchwb_RemoveKnots")
+    Gui.Selection.clearSelection()
+    m2 = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
+    m2.setCurrentIndex(m2.findText("lsq"))
+    t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").setValue(0.25)
+    t.click("ok")  # waits for the pending run
+    rk = doc.getObject("RemoveKnots")
+    t.check(rk is not None and rk.isValid(), "Remove knots object created and valid")
+    t.check((rk.Mode, float(rk.Tolerance), rk.Method) == ("tolerance", 0.25, "lsq"), "settings stored")
+    import Part
+
+    S, R = stroke.Shape.Edge1, rk.Shape.Edge1
+    d = max(max(S.distToShape(Part.Vertex(p))[0] for p in R.discretize(Number=200)),
+            max(R.distToShape(Part.Vertex(p))[0] for p in S.discretize(Number=200)))
+    t.check(d <= 0.25 + 1e-9 and rk.PolesAfter == R.Curve.NbPoles < 67,
+            f"result within 0.25 mm of the source by distToShape ({d:.4f}), {rk.PolesAfter} poles")
+    after = t.doc_state(doc)
+    t.check(after[2] == before[2] + 1 and after[1][0] == "Remove knots", f"one undo step ({after[1][:2]})")
+    t.check(_poles(stroke) == src, "source edge untouched")
+    t.shot("wb_08_remove_knots_result", f"Remove knots result (blue, {rk.PolesAfter} poles) over the stroke")
+    _zoom(t, 0)
+
+
+def step_wb_edit(t):
+    doc = CTX["doc"]
+    ss, rk = doc.getObject("SmoothSegment"), doc.getObject("RemoveKnots")
+    before = t.doc_state(doc)
+    Gui.ActiveDocument.setEdit(ss.Name, 0)
+    t.process(5)
+    spin = t.widget(QtGui.QDoubleSpinBox, "sketchwbSegLevelSpin")
+    t.check(Gui.Control.activeDialog() and abs(spin.value() - 2.5) < 1e-9, "Smooth segment edit panel shows level 2.5")
+    spin.setValue(1.5)
+    t.click("ok")
+    after = t.doc_state(doc)
+    t.check(ss.Level == 1.5 and ss.PoleCount == 7 and ss.isValid(), f"edit + OK: Level {ss.Level}, {ss.PoleCount} poles")
+    t.check(after[2] == before[2] + 1 and after[1][0] == "Edit Smooth segment", f"one undo step ({after[1][:2]})")
+    before = after
+    Gui.ActiveDocument.setEdit(rk.Name, 0)
+    t.process(5)
+    panel = _panel(t, "RemoveKnotsTaskPanel")
+    mode = t.widget(QtGui.QComboBox, "sketchwbRkMode")
+    t.check(mode.currentText() == "tolerance" and abs(t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").value()
+                                                       - 0.25) < 1e-12, "Remove knots edit panel shows the settings")
+    mode.setCurrentIndex(mode.findText("count"))
+    t.widget(QtGui.QSpinBox, "sketchwbRkCount").setValue(7)
+    t.widget(QtGui.QComboBox, "sketchwbRkMethod").setCurrentIndex(1)  # standard
+    panel.wait_idle()
+    t.click("cancel")
+    t.check(t.doc_state(doc) == before and rk.Mode == "tolerance", "Remove knots edit + Cancel changed nothing")
+    Gui.ActiveDocument.setEdit(rk.Name, 0)
+    t.process(5)
+    mode = t.widget(QtGui.QComboBox, "sketchwbRkMode")
+    mode.setCurrentIndex(mode.findText("count"))
+    t.widget(QtGui.QSpinBox, "sketchwbRkCount").setValue(7)
+    t.click("ok")
+    after = t.doc_state(doc)
+    t.check((rk.Mode, rk.Count, rk.PolesAfter) == ("count", 7, 60) and rk.isValid(),
+            f"edit + OK: Mode {rk.Mode}, Count {rk.Count}, {rk.PolesAfter} poles")
+    t.check(after[2] == before[2] + 1 and after[1][0] == "Edit Remove knots", f"one undo step ({after[1][:2]})")
+
+
+def step_wb_save_reopen(t):
+    import os
+    import tempfile
+
+    doc = CTX["doc"]
+    names = ("Segment", "SmoothSegment", "RemoveKnots")
+    before = {n: [tuple(map(tuple, e.Curve.getPoles())) for e in doc.getObject(n).Shape.Edges] for n in names}
+    path = os.path.join(tempfile.mkdtemp(prefix="sketchwb-wb-"), "wb.FCStd")
+    doc.saveAs(path)
+    App.closeDocument(doc.Name)
+    t.process(5)
+    doc = CTX["doc"] = App.openDocument(path)
+    t.process(5)
+    for n in names:
+        obj = doc.getObject(n)
+        vp = type(obj.ViewObject.Proxy).__name__
+        t.check(vp.startswith("ViewProvider"), f"{n}: view provider restored ({vp})")
+        obj.touch()
+    doc.recompute()
+    for n in names:
+        got = [tuple(map(tuple, e.Curve.getPoles())) for e in doc.getObject(n).Shape.Edges]
+        same = len(got) == len(before[n]) and all(
+            len(a) == len(b) and all(abs(x - y) < 1e-9 for p, q in zip(a, b) for x, y in zip(p, q))
+            for a, b in zip(got, before[n]))
+        t.check(same, f"{n}: reopened document recomputes to the same geometry")
+    App.closeDocument(doc.Name)
+    t.process(3)
+
+
+def step_wb_icons_sheet(t):
+    _icons_sheet(t)
+
+
+STEPS = [step_wb_scene, step_wb_icons_sheet, step_wb_wrong_selection, step_wb_segment_live, step_wb_segment_ok,
+         step_wb_smooth_segment, step_wb_remove_knots, step_wb_edit, step_wb_save_reopen]
