@@ -165,7 +165,8 @@ class GuiTest:
     def step_icons(self):
         from freecad_sketchwb.gui.resources import icon_path
 
-        names = ["workbench", "fit", "smooth", "info", "segment", "remove_knots"]
+        names = ["workbench", "fit", "smooth", "info", "segment", "smooth_segment", "remove_knots", "sketch_stroke",
+                 "curvature_comb"]
         img = QtGui.QImage(80 * len(names), 80, QtGui.QImage.Format_ARGB32)
         img.fill(QtGui.QColor("white"))
         painter = QtGui.QPainter(img)
@@ -175,7 +176,7 @@ class GuiTest:
             painter.drawPixmap(8 + 80 * i, 8, pm)
         painter.end()
         img.save(os.path.join(SHOTS, "00_icons.png"))
-        self.shots.append({"file": "00_icons.png", "shows": "the six icons: " + ", ".join(names)})
+        self.shots.append({"file": "00_icons.png", "shows": f"the {len(names)} icons: " + ", ".join(names)})
 
     def step_startup(self):
         self.check("SketchwbWorkbench" in Gui.listWorkbenches(), "workbench registered by InitGui.py")
@@ -190,7 +191,9 @@ class GuiTest:
         self.process(10)
         self.check(Gui.activeWorkbench().name() == "SketchwbWorkbench", "workbench activated")
         cmds = Gui.listCommands()
-        for n in ("Sketchwb_Fit", "Sketchwb_Smooth", "Sketchwb_Info"):
+        from freecad_sketchwb.gui import commands as wb_commands
+
+        for n in wb_commands.TOOLBAR_ORDER:
             self.check(n in cmds, f"command {n} registered")
         bars = [b for b in self.mw.findChildren(QtGui.QToolBar) if b.windowTitle() == "Sketchwb" or b.objectName() == "Sketchwb"]
         texts = [a.text() for b in bars for a in b.actions()]
@@ -517,6 +520,23 @@ class GuiTest:
             same = got.n_poles == want.n_poles and np.allclose(got.poles, want.poles, rtol=0, atol=1e-12)
             self.check(same, f"{name}: reopened document recomputes to the same geometry")
 
+    def close_dialogs(self):
+        """After a failed step: cancel the sketchwb panels still open (their reject
+        removes previews and undoes nothing committed), then any other task dialog."""
+        try:
+            from freecad_sketchwb.gui.panel_base import open_panels
+
+            for p in open_panels():
+                try:
+                    p.reject()
+                except Exception:
+                    self.say(traceback.format_exc())
+        except Exception:
+            self.say(traceback.format_exc())
+        if Gui.Control.activeDialog():
+            Gui.Control.closeDialog()
+        self.process(5)
+
     def extra_steps(self):
         """Steps of further commands, one module per feature: ``tests/gui/steps_*.py``,
         each with ``STEPS`` = a list of functions taking this GuiTest (run in file order)."""
@@ -554,8 +574,7 @@ class GuiTest:
             except Exception:
                 self.failures.append(f"{name} raised:\n{traceback.format_exc()}")
                 self.say(traceback.format_exc())
-                if Gui.Control.activeDialog():
-                    Gui.Control.closeDialog()
+                self.close_dialogs()
                 if name in ("step_startup", "step_activate", "step_scene"):
                     break
         ok = not self.failures
