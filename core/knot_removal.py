@@ -333,6 +333,11 @@ def lsq_refit(curve: BSplineCurve, knots, continuity: str = "C0") -> BSplineCurv
     (4, True)
     """
     crv = curve.require_polynomial("the least-squares refit")
+    return _refit(crv, knots, continuity, "fit")
+
+
+def _refit(crv: BSplineCurve, knots, continuity: str, how: str) -> BSplineCurve:
+    """:func:`lsq_refit` (``how="fit"``) or :func:`minimax_refit` (``"minimax"``) after checking the knots."""
     r = _end_order(continuity)
     t = np.asarray(knots, dtype=float)
     try:
@@ -341,7 +346,7 @@ def lsq_refit(curve: BSplineCurve, knots, continuity: str = "C0") -> BSplineCurv
         raise CurveError(f"bad knot vector for the refit: {err}") from None
     if (t[0], t[-1]) != crv.domain:
         raise CurveError(f"the knots must span the curve's domain {crv.domain}, got [{t[0]}, {t[-1]}]")
-    out = _Fitter(crv, r).fit(t)
+    out = getattr(_Fitter(crv, r), how)(t)
     if out is None:
         raise CurveError(f"{t.size - crv.degree - 1} poles are too few for {continuity} end conditions")
     return out
@@ -385,18 +390,7 @@ def minimax_refit(curve: BSplineCurve, knots, continuity: str = "C0") -> BSpline
     True
     """
     crv = curve.require_polynomial("the minimax refit")
-    r = _end_order(continuity)
-    t = np.asarray(knots, dtype=float)
-    try:
-        BSplineCurve(crv.degree, t, np.zeros((t.size - crv.degree - 1, crv.dim)))
-    except (CurveError, ValueError) as err:
-        raise CurveError(f"bad knot vector for the refit: {err}") from None
-    if (t[0], t[-1]) != crv.domain:
-        raise CurveError(f"the knots must span the curve's domain {crv.domain}, got [{t[0]}, {t[-1]}]")
-    out = _Fitter(crv, r).minimax(t)
-    if out is None:
-        raise CurveError(f"{t.size - crv.degree - 1} poles are too few for {continuity} end conditions")
-    return out
+    return _refit(crv, knots, continuity, "minimax")
 
 
 # ------------------------------------------------------------- knot moving
