@@ -44,11 +44,15 @@ __all__ = [
     "comb",
     "auto_scale",
     "AUTO_TOOTH_FRACTION",
+    "AUTO_PERCENTILE",
+    "extent",
     "MAX_TEETH",
 ]
 
-#: :func:`auto_scale` makes the longest tooth this fraction of the curves' extent.
-AUTO_TOOTH_FRACTION = 0.25
+#: :func:`auto_scale` makes the longest teeth this fraction of the selection's bounding-box diagonal.
+AUTO_TOOTH_FRACTION = 0.2
+#: ... "longest" meaning this percentile of the curvature over arc length (a spike does not count).
+AUTO_PERCENTILE = 95.0
 #: More teeth than this are refused (a comb is looked at, not integrated).
 MAX_TEETH = 100_000
 #: Newton steps refining the arc-length spacing of the teeth.
@@ -254,24 +258,64 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
     )
 
 
-def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
-    """Scale making the longest tooth :data:`AUTO_TOOTH_FRACTION` of the curves' extent.
+def _bbox(curves: Sequence[BSplineCurve], samples: int) -> tuple[np.ndarray, np.ndarray]:
+    lo = hi = None
+    for c in curves:
+        P = np.asarray(c(np.linspace(*c.domain, samples)), dtype=float)
+        lo = P.min(axis=0) if lo is None else np.minimum(lo, P.min(axis=0))
+        hi = P.max(axis=0) if hi is None else np.maximum(hi, P.max(axis=0))
+    return lo, hi
+
+
+def extent(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
+    """Diagonal of the curves' bounding box (sampled, so it is the curves' box, not the poles')."""
+    if not curves:
+        raise CurveError("extent needs at least one curve")
+    lo, hi = _bbox(curves, samples)
+    return float(np.linalg.norm(hi - lo))
+
+
+def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513, fraction: float = AUTO_TOOTH_FRACTION,
+               percentile: float = AUTO_PERCENTILE) -> float:
+    r"""Default comb scale: the longest teeth are ``fraction`` of the selection's size.
+
+    With :math:`D` the diagonal of the curves' bounding box and :math:`\kappa_q`
+    the ``percentile`` of the curvature over the curves' total arc length
+    (``samples`` teeth per curve, equally spaced in arc length, all curves
+    pooled), the scale is
+
+    .. math::
+
+        s = f\,D / \kappa_q ,
+
+    so that a tooth (length :math:`s\kappa`) at curvature :math:`\kappa_q` is
+    :math:`f D` long.  A percentile instead of the maximum keeps a short
+    curvature spike (a tight hook, under :math:`100 - q` % of the length) from
+    shrinking the whole comb; its own teeth are then longer than :math:`f D`.
+    Curves straight but for such a short bend take the largest curvature.
+    A circle of radius :math:`r`: :math:`\kappa = 1/r`, :math:`D = 2\sqrt2\,r`,
+    every tooth :math:`f D = 0.2 \cdot 2\sqrt2\,r \approx 0.57\,r`.
 
     Straight curves (no curvature anywhere) get scale 1.
     """
     if not curves:
         raise CurveError("auto_scale needs at least one curve")
-    kmax = 0.0
-    lo = hi = None
+    if not (0 < fraction and 0 < percentile <= 100):
+        raise CurveError(f"auto_scale: fraction must be > 0 and percentile in (0, 100], got {fraction!r}, {percentile!r}")
+    ks = []
     for c in curves:
         _check_curve(c)
-        a, b = c.domain
-        k = curvature(c, np.linspace(a, b, samples))
-        kmax = max(kmax, float(np.max(k)))
-        P = np.asarray(c(np.linspace(a, b, samples)))
-        lo = P.min(axis=0) if lo is None else np.minimum(lo, P.min(axis=0))
-        hi = P.max(axis=0) if hi is None else np.maximum(hi, P.max(axis=0))
-    extent = float(np.linalg.norm(hi - lo))
-    if kmax <= 0 or extent <= 0:
+        u, _ = _arc_params(c, samples, 2 * samples + 1)
+        ks.append(curvature(c, u))
+    k = np.concatenate(ks)  # equal arc-length steps per curve: weight each sample by its curve's step
+    w = np.concatenate([np.full(kk.size, arc_length(c, [c.domain[1]])[0] / kk.size) for kk, c in zip(ks, curves)])
+    order = np.argsort(k)
+    cw = np.cumsum(w[order])
+    kq = float(k[order][min(np.searchsorted(cw, percentile / 100 * cw[-1]), k.size - 1)])
+    D = extent(curves, samples)
+    tiny = 1e-9 / max(D, 1e-300)  # curvature radius a billion times the size: straight
+    if kq <= tiny:  # straight but for a short bend (under 100 - q % of the length): the bend sets it
+        kq = float(k.max())
+    if kq <= tiny or D <= 0:
         return 1.0
-    return AUTO_TOOTH_FRACTION * extent / kmax
+    return fraction * D / kq

@@ -76,6 +76,8 @@ __all__ = [
     "CONTINUITIES",
     "DEFAULT_CONTINUITY",
     "DEFAULT_LEVEL_DROP",
+    "SNAP_REL_TOL",
+    "ENDS",
 ]
 
 #: Coarser / finer move a level by this much (thesis: the tablet's left/right keys).
@@ -88,6 +90,12 @@ CONTINUITIES = ("C0", "C1")
 DEFAULT_CONTINUITY = "C0"
 #: A new stroke's segments start this many levels below their finest level.
 DEFAULT_LEVEL_DROP = 1.0
+#: An open stroke's end within this fraction of the longer stroke's length of a free end of an
+#: earlier open stroke is snapped onto it (see :meth:`SketchSession.add_stroke`).
+SNAP_REL_TOL = CLOSE_REL_TOL
+#: Snapping moves the poles of this fraction of the curve next to the snapped end, linearly less.
+SNAP_RAMP = 0.15
+ENDS = ("start", "end")
 
 
 def close_points(points: Any, rel_tol: float = CLOSE_REL_TOL, ramp: float = CLOSE_RAMP) -> tuple[np.ndarray, bool]:
@@ -180,6 +188,38 @@ class StrokeModel:
         self.proposed: tuple[float, ...] = tuple(float(p) for p in self.segmentation.params)
         self._pieces: dict[tuple[float, ...], list[_Piece]] = {}
         self._smoothed: dict[tuple, BSplineCurve] = {}
+        #: ``{"start"|"end": (other StrokeModel, "start"|"end")}``: ends snapped onto earlier strokes.
+        self.links: dict[str, tuple["StrokeModel", str]] = {}
+        #: Length of the recorded polyline.
+        self.length = float(np.sum(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+
+    def end_point(self, end: str) -> np.ndarray:
+        """The stroke's first (``"start"``) or last (``"end"``) point: its curve's end pole,
+        which every smoothed version keeps exactly."""
+        P = self.curve.poles
+        return np.array(P[0] if end == "start" else P[-1])
+
+    def pin(self, end: str, point: Any) -> None:
+        """Move the curve's ``end`` exactly onto ``point`` (before the stroke is used).
+
+        The end pole moves by :math:`\\delta` = point - end and the next poles by
+        :math:`(1 - i/m)\\,\\delta`, :math:`m` = :data:`SNAP_RAMP` of the poles (at least 2): the
+        change stays near the end and the end tangent barely turns (a B-spline's poles act locally).
+        """
+        if end not in ENDS:
+            raise CurveError(f"end must be one of {ENDS}, got {end!r}")
+        P = np.array(self.curve.poles, dtype=float)
+        n = P.shape[0]
+        m = max(2, int(math.ceil(SNAP_RAMP * n)))
+        w = np.clip(1.0 - np.arange(n) / m, 0.0, 1.0)
+        if end == "end":
+            w = w[::-1]
+        delta = np.asarray(point, dtype=float) - (P[0] if end == "start" else P[-1])
+        P += w[:, None] * delta
+        P[0 if end == "start" else -1] = np.asarray(point, dtype=float)
+        self.curve = self.curve.with_poles(P)
+        self._pieces.clear()
+        self._smoothed.clear()
 
     # ------------------------------------------------------------ split
     def pieces(self, params: Sequence[float]) -> list[_Piece]:
@@ -357,12 +397,61 @@ class SketchSession:
         return True
 
     # ------------------------------------------------------------ edits
-    def add_stroke(self, points: Any, times: Any = None, pressure: Any = None) -> int:
+    def add_stroke(self, points: Any, times: Any = None, pressure: Any = None, snap_min: float = 0.0) -> int:
         """Analyse a new stroke and add it (one undo step); returns its index.
+
+        An open stroke's start and end snap onto free ends of earlier open strokes:
+        an end of the new stroke within the snap distance of such an end - the
+        nearest one - is moved exactly there (:meth:`StrokeModel.pin`) and the
+        join is kept (:meth:`joins`; a coincident constraint in the sketch).  The
+        snap distance is :data:`SNAP_REL_TOL` times the longer of the two strokes'
+        lengths (the rule that closes a single stroke, :func:`close_points`), at
+        least ``snap_min`` (the GUI passes a few screen pixels).  An end is free
+        when no stroke of the current state is joined to it.  Strokes drawn one
+        after another around a shape thus make one closed profile.
         A stroke that cannot be analysed raises CurveError and adds nothing."""
         model = StrokeModel(points, times, pressure, **self.stroke_options)
+        if not model.closed and self.n_strokes:
+            taken = set()
+            for end in ENDS:
+                best = None
+                for m, e in self.free_ends():
+                    if (id(m), e) in taken:
+                        continue
+                    tol = max(SNAP_REL_TOL * max(model.length, m.length), float(snap_min))
+                    d = float(np.linalg.norm(m.end_point(e) - model.end_point(end)))
+                    if d <= tol and (best is None or d < best[0]):
+                        best = (d, m, e)
+                if best is not None:
+                    _, m, e = best
+                    model.pin(end, m.end_point(e))
+                    model.links[end] = (m, e)
+                    taken.add((id(m), e))
         self._push(self.models + (model,), self.states + (model.initial_state(),))
         return self.n_strokes - 1
+
+    def free_ends(self) -> list[tuple[StrokeModel, str]]:
+        """Ends of the open strokes that no stroke of the current state is joined to."""
+        models = self.models
+        present = {id(m) for m in models}
+        used = set()
+        for m in models:
+            for end, (other, e) in m.links.items():
+                if id(other) in present:
+                    used.add((id(m), end))
+                    used.add((id(other), e))
+        return [(m, e) for m in models if not m.closed for e in ENDS if (id(m), e) not in used]
+
+    def joins(self) -> list[tuple[int, str, int, str]]:
+        """Snapped joins between strokes of the current state: ``(stroke, end, earlier stroke, its end)``."""
+        index = {id(m): k for k, m in enumerate(self.models)}
+        out = []
+        for k, m in enumerate(self.models):
+            for end in ENDS:
+                if end in m.links and id(m.links[end][0]) in index:
+                    other, e = m.links[end]
+                    out.append((k, end, index[id(other)], e))
+        return out
 
     def delete_stroke(self, stroke: int) -> None:
         k = self._stroke(stroke)

@@ -16,6 +16,7 @@ import numpy as np
 
 import FreeCAD as App
 import Part
+import Sketcher
 
 from core.bspline import CurveError
 from core.stroke_session import SketchSession
@@ -171,3 +172,143 @@ class TestCurvatureCombEdges(DocumentCase):
             # teeth lie in the sketch plane (normal = rotated z)
             n = np.array(list(pl.Rotation.multVec(V(0, 0, 1))))
             np.testing.assert_allclose((cb.tips - [0, 0, 10]) @ n, 0, atol=1e-7)
+
+
+def _rect_xy():
+    from core.points_io import read_strokes
+
+    if not os.path.isfile(STROKES):
+        raise unittest.SkipTest("real strokes not found (../shared/data/strokes)")
+    s = next(x for x in read_strokes(STROKES) if x.meta["class"] == "rectangle")
+    return np.c_[s.xy[:, 0], -s.xy[:, 1]], s.t
+
+
+def _pieces(xy, t, n):
+    """n pieces; each after the first starts one sample after the cut (ends do not meet exactly)."""
+    cuts = [int(round(len(xy) * k / n)) for k in range(n + 1)]
+    return [(xy[a + (1 if a else 0):b], t[a + (1 if a else 0):b]) for a, b in zip(cuts[:-1], cuts[1:])]
+
+
+def _sketch_global_points(sk, n=400):
+    """Points of every sketch geometry, evaluated by OCC, mapped by the sketch's global placement."""
+    gp = sk.getGlobalPlacement()
+    out = []
+    for g in sk.Geometry:
+        a, b = g.FirstParameter, g.LastParameter
+        out.append([list(gp.multVec(g.value(a + (b - a) * k / (n - 1)))) for k in range(n)])
+    return [np.array(x) for x in out]
+
+
+def _base_body(doc, offset=(5.0, -3.0, 2.0), size=(60.0, 40.0), height=10.0):
+    """A Body (not at the origin) with a padded rectangle: the base solid."""
+    body = doc.addObject("PartDesign::Body", "Body")
+    body.Placement = App.Placement(V(*offset), App.Rotation(V(0, 0, 1), 30))
+    base = body.newObject("Sketcher::SketchObject", "Base")
+    w, h = size
+    P = [V(0, 0, 0), V(w, 0, 0), V(w, h, 0), V(0, h, 0)]
+    for i in range(4):
+        base.addGeometry(Part.LineSegment(P[i], P[(i + 1) % 4]), False)
+    base.addConstraint([Sketcher.Constraint("Coincident", i, 2, (i + 1) % 4, 1) for i in range(4)])
+    pad = body.newObject("PartDesign::Pad", "Pad")
+    pad.Profile = base
+    pad.Length = height
+    doc.recompute()
+    return body, pad
+
+
+def _top_face(pad):
+    """Name of the face whose normal is the Body's +z and that lies highest (body coordinates)."""
+    best = None
+    for i, f in enumerate(pad.Shape.Faces, 1):
+        n = f.normalAt(*f.Surface.parameter(f.CenterOfMass))
+        if n.z > 0.999 and (best is None or f.CenterOfMass.z > best[1]):
+            best = (f"Face{i}", f.CenterOfMass.z)
+    return best[0]
+
+
+class TestPartDesign(DocumentCase):
+    def test_sketch_goes_into_the_body_and_pads(self):
+        xy, t = _rect_xy()
+        sess = SketchSession()
+        sess.add_stroke(xy, t)
+        body = self.doc.addObject("PartDesign::Body", "Body")
+        body.Placement = App.Placement(V(5, -3, 2), App.Rotation(V(0, 0, 1), 30))
+        plane = App.Placement(V(0, 0, 7), App.Rotation())  # global XY plane at z = 7
+        sk = so.make_sketch(self.doc, plane, so.strokes_from_session(sess), body=body)
+        self.assertIn(sk, body.Group)
+        # the sketch's geometry, mapped to global coordinates, is the strokes' on the plane
+        for P, c in zip(_sketch_global_points(sk, 30), sess.curves(0)):
+            want = np.c_[c(np.linspace(*c.domain, 30)), np.full(30, 7.0)]
+            np.testing.assert_allclose(P, want, atol=1e-7)
+        pad = body.newObject("PartDesign::Pad", "Pad")
+        pad.Profile = sk
+        pad.Length = 6.0
+        self.doc.recompute()
+        self.assertTrue(pad.isValid() and pad.Shape.isValid(), pad.State)
+        self.assertAlmostEqual(pad.Shape.Volume / (6.0 * _shoelace(sess.curves(0))), 1.0, places=4)
+
+    def test_sketch_on_a_pad_face_is_attached_follows_it_and_pockets(self):
+        from freecad_sketchwb.gui.stroke_recorder import WorkPlane, _face_plane
+
+        body, pad = _base_body(self.doc)
+        face = _top_face(pad)
+        g = so.global_face(pad, face)
+        wp = WorkPlane.from_axes(*_face_plane(g))
+        xy, t = _rect_xy()
+        xy = 0.2 * (xy - xy.mean(axis=0))  # about 24 x 16 mm round the face's middle (60 x 40)
+        sess = SketchSession()
+        sess.add_stroke(xy, t)
+        sk = so.make_sketch(self.doc, wp.placement(), so.strokes_from_session(sess), body=body, support=(pad, face))
+        support = sk.AttachmentSupport if hasattr(sk, "AttachmentSupport") else sk.Support
+        self.assertEqual([(o.Name, tuple(s)) for o, s in support], [("Pad", (face,))])
+        self.assertEqual(sk.MapMode, "FlatFace")
+        self.assertIn(sk, body.Group)
+        # the attached sketch shows the strokes where they were drawn (global coordinates)
+        for P, c in zip(_sketch_global_points(sk, 30), sess.curves(0)):
+            np.testing.assert_allclose(P, wp.to_3d(c(np.linspace(*c.domain, 30))), atol=1e-7)
+        area = _shoelace(sess.curves(0))
+        pocket = body.newObject("PartDesign::Pocket", "Pocket")
+        pocket.Profile = sk
+        pocket.Length = 4.0
+        self.doc.recompute()
+        self.assertTrue(pocket.isValid() and pocket.Shape.isValid(), pocket.State)
+        self.assertAlmostEqual(pocket.Shape.Volume, 60 * 40 * 10 - 4.0 * area, delta=1e-4 * 60 * 40 * 10)
+        # the face moves up: the attached sketch and its pocket follow
+        pad.Length = 15.0
+        self.doc.recompute()
+        self.assertTrue(pocket.isValid(), pocket.State)
+        self.assertAlmostEqual(pocket.Shape.Volume, 60 * 40 * 15 - 4.0 * area, delta=1e-4 * 60 * 40 * 15)
+        top = body.getGlobalPlacement().multVec(V(0, 0, 15))
+        self.assertAlmostEqual(sk.getGlobalPlacement().Base.z, top.z, places=7)
+
+    def test_strokes_drawn_end_to_end_make_one_profile_that_pads(self):
+        xy, t = _rect_xy()
+        for n in (2, 3):  # gaps of 5-8 units at the joins (the fourth piece of 4 would start 12 away: no snap)
+            sess = SketchSession()
+            for P, T in _pieces(xy, t, n):
+                sess.add_stroke(P, T)
+            joins = so.joins_from_session(sess)
+            self.assertEqual(len(joins), n, f"{n} pieces: {joins}")
+            strokes = so.strokes_from_session(sess)
+            sk = so.make_sketch(self.doc, App.Placement(), strokes, joins=joins, name=f"Joined{n}")
+            n_inner = sum(len(sc.curves) - 1 for sc in strokes)
+            kinds = [c.Type for c in sk.Constraints]
+            self.assertEqual(kinds.count("Coincident"), n_inner + n)
+            self.assertEqual(sk.solve(), 0)
+            self.assertEqual(len(sk.Shape.Wires), 1)
+            self.assertTrue(sk.Shape.Wires[0].isClosed())
+            curves = [c for k in range(n) for c in sess.curves(k)]
+            body = self.doc.addObject("PartDesign::Body", f"Body{n}")
+            body.addObject(sk)
+            pad = body.newObject("PartDesign::Pad", f"Pad{n}")
+            pad.Profile = sk
+            pad.Length = 5.0
+            self.doc.recompute()
+            self.assertTrue(pad.isValid() and pad.Shape.isValid(), pad.State)
+            self.assertAlmostEqual(pad.Shape.Volume / (5.0 * _shoelace(curves)), 1.0, places=4)
+        # Part wires: the joined strokes become one closed wire
+        objs = so.make_part_wires(self.doc, App.Placement(), strokes, joins=joins)
+        self.assertEqual(len(objs), 1)
+        self.assertTrue(objs[0].Shape.isClosed())
+        with self.assertRaisesRegex(CurveError, "join"):
+            so.make_sketch(self.doc, App.Placement(), strokes, joins=[(0, "middle", 1, "end")])

@@ -17,6 +17,18 @@ flag "tangent" and a flag "closed" (last end = first start).  Into a sketch:
 * for a closed stroke a ``Coincident`` from the last end to the first start,
   so that the sketch's wire is closed and Part Design can pad or pocket it.
 
+* for every snapped join between two strokes (:meth:`core.stroke_session.SketchSession.joins`,
+  ``(stroke, "start"|"end", other stroke, "start"|"end")``) a ``Coincident``
+  between the first segment's vertex 1 (start) or the last segment's vertex 2 (end);
+  strokes drawn end to end around a shape thus give one closed wire.
+
+Part Design: :func:`make_sketch` puts a new sketch into ``body`` when one is
+given (the active Body, so that Pad / Pocket take it at once) and, with
+``support=(obj, "FaceN")``, attaches it to that planar face (``FlatFace``): it
+then follows the face when the model changes.  The strokes, given in the
+coordinates of ``placement`` (global), are mapped into the attached sketch's
+own coordinates (a rigid map of the plane, exact for B-splines).
+
 The geometry already meets every constraint (the joins are the same numbers,
 tangent joins have equal derivatives), so solving moves nothing measurable.
 """
@@ -43,6 +55,10 @@ __all__ = [
     "make_sketch",
     "make_part_wires",
     "strokes_from_session",
+    "joins_from_session",
+    "attach_to_face",
+    "transform_strokes",
+    "global_face",
 ]
 
 
@@ -101,13 +117,18 @@ def plane_placement(origin: Sequence[float], normal: Sequence[float], xdir: Sequ
     return App.Placement(V(*map(float, origin)), rot)
 
 
-def add_to_sketch(sketch, strokes: Sequence[Any]) -> list[list[int]]:
+def _vertex(geo: list[int], end: str) -> tuple[int, int]:
+    return (geo[0], 1) if end == "start" else (geo[-1], 2)
+
+
+def add_to_sketch(sketch, strokes: Sequence[Any], joins: Sequence[tuple] = ()) -> list[list[int]]:
     """Add the strokes' segments and constraints to ``sketch`` (see the module doc).
 
     Returns the geometry indices of each stroke.  Raises CurveError before
     changing anything when the input is not a list of valid strokes.
     """
     items = _as_strokes(strokes)
+    joins = _check_joins(joins, len(items))
     out = []
     for sc in items:
         geo = [sketch.addGeometry(pb.to_part_curve(c), False) for c in sc.curves]
@@ -121,32 +142,116 @@ def add_to_sketch(sketch, strokes: Sequence[Any]) -> list[list[int]]:
         if cons:
             sketch.addConstraint(cons)
         out.append(geo)
+    cons = [Sketcher.Constraint("Coincident", *_vertex(out[ka], ea), *_vertex(out[kb], eb)) for ka, ea, kb, eb in joins]
+    if cons:
+        sketch.addConstraint(cons)
     return out
 
 
-def make_sketch(doc, placement, strokes: Sequence[Any], name: str = "SketchStroke", sketch=None):
+def _check_joins(joins: Sequence[tuple], n: int) -> list[tuple]:
+    out = []
+    for j in joins:
+        if (len(j) != 4 or j[1] not in ("start", "end") or j[3] not in ("start", "end")
+                or not all(isinstance(k, (int, np.integer)) and 0 <= k < n for k in (j[0], j[2]))):
+            raise CurveError(f"a join is (stroke, 'start'|'end', stroke, 'start'|'end') with strokes in 0..{n - 1}, got {j!r}")
+        out.append((int(j[0]), j[1], int(j[2]), j[3]))
+    return out
+
+
+def transform_strokes(strokes: Sequence[Any], placement) -> list[StrokeCurves]:
+    """The strokes mapped by ``placement`` (must keep the plane z = 0: a rigid map of the plane)."""
+    items = _as_strokes(strokes)
+    V = App.Vector
+    o = np.array(list(placement.multVec(V(0, 0, 0))))
+    ex = np.array(list(placement.multVec(V(1, 0, 0)))) - o
+    ey = np.array(list(placement.multVec(V(0, 1, 0)))) - o
+    if max(abs(o[2]), abs(ex[2]), abs(ey[2])) > 1e-9 * max(1.0, float(np.linalg.norm(o))):
+        raise CurveError("the strokes' plane is not the sketch's plane (the face moved or is not planar)")
+    A = np.c_[ex[:2], ey[:2]]
+    out = []
+    for sc in items:
+        curves = [BSplineCurve(c.degree, np.array(c.knots), np.array(c.poles) @ A.T + o[:2],
+                               None if c.weights is None else np.array(c.weights)) for c in sc.curves]
+        out.append(StrokeCurves(curves, list(sc.tangent), sc.closed))
+    return out
+
+
+def global_face(obj, sub: str):
+    """The face ``obj.sub`` in global coordinates (an object's shape is in its container's,
+    e.g. a Part Design feature's in its Body's)."""
+    face = obj.Shape.getElement(sub).copy()
+    parent = obj.getParentGeoFeatureGroup() if hasattr(obj, "getParentGeoFeatureGroup") else None
+    if parent is not None:
+        face.Placement = parent.getGlobalPlacement().multiply(face.Placement)
+    return face
+
+
+def attach_to_face(sketch, obj, sub: str) -> None:
+    """Attach ``sketch`` to the planar face ``obj.sub`` (MapMode ``FlatFace``) and place it there."""
+    prop = "AttachmentSupport" if hasattr(sketch, "AttachmentSupport") else "Support"  # FreeCAD 1.x / 0.x
+    setattr(sketch, prop, [(obj, sub)])
+    sketch.MapMode = "FlatFace"
+    if hasattr(sketch, "positionBySupport"):
+        sketch.positionBySupport()
+    else:  # pragma: no cover - other API: the recompute places it
+        sketch.recompute()
+
+
+def make_sketch(doc, placement, strokes: Sequence[Any], name: str = "SketchStroke", sketch=None,
+                joins: Sequence[tuple] = (), body=None, support=None):
     """A new sketch at ``placement`` (or the given ``sketch``) holding the strokes; recomputed.
 
-    In a document with an active Part Design body the caller may pass a sketch
-    made in that body; this function creates a plain document-level sketch.
+    ``body``: a PartDesign Body the new sketch goes into; ``support``: ``(obj, "FaceN")``,
+    a planar face the new sketch is attached to (module doc).  ``placement`` is the
+    strokes' plane in global coordinates (ignored with ``sketch``: the strokes are
+    then in that sketch's coordinates).
     """
     items = _as_strokes(strokes)  # refuse bad input before creating anything
+    _check_joins(joins, len(items))
     if sketch is None:
-        sketch = doc.addObject("Sketcher::SketchObject", name)
-        sketch.Placement = placement
-    add_to_sketch(sketch, items)
+        if body is not None:
+            sketch = body.newObject("Sketcher::SketchObject", name)
+        else:
+            sketch = doc.addObject("Sketcher::SketchObject", name)
+        container = sketch.getParentGeoFeatureGroup() if hasattr(sketch, "getParentGeoFeatureGroup") else body
+        outer = container.getGlobalPlacement() if container is not None else App.Placement()
+        if support is not None:
+            attach_to_face(sketch, *support)
+            frame = outer.multiply(sketch.Placement)
+            items = transform_strokes(items, frame.inverse().multiply(placement))
+        else:
+            sketch.Placement = outer.inverse().multiply(placement)
+    add_to_sketch(sketch, items, joins)
     sketch.solve()
     doc.recompute()
     return sketch
 
 
-def make_part_wires(doc, placement, strokes: Sequence[Any], name: str = "SketchStroke") -> list:
-    """One ``Part::Feature`` per stroke: a wire of its B-spline edges, placed at ``placement``."""
+def make_part_wires(doc, placement, strokes: Sequence[Any], name: str = "SketchStroke",
+                    joins: Sequence[tuple] = ()) -> list:
+    """One ``Part::Feature`` per stroke, or per chain of joined strokes: a wire of its
+    B-spline edges, placed at ``placement``."""
     items = _as_strokes(strokes)
+    joins = _check_joins(joins, len(items))
+    group = list(range(len(items)))  # union-find over the joins
+
+    def root(k):
+        while group[k] != k:
+            k = group[k]
+        return k
+
+    for ka, _ea, kb, _eb in joins:
+        group[root(ka)] = root(kb)
+    chains: dict[int, list] = {}
+    for k, sc in enumerate(items):
+        chains.setdefault(root(k), []).extend(pb.to_part_edge(c) for c in sc.curves)
     objs = []
-    for sc in items:
-        edges = [pb.to_part_edge(c) for c in sc.curves]
-        shape = Part.Wire(edges) if len(edges) > 1 else edges[0]
+    for edges in chains.values():
+        if len(edges) > 1:
+            ordered = Part.__sortEdges__(edges) if hasattr(Part, "__sortEdges__") else edges
+            shape = Part.Wire(ordered)
+        else:
+            shape = edges[0]
         obj = doc.addObject("Part::Feature", name)
         obj.Shape = shape
         obj.Placement = placement
@@ -159,3 +264,8 @@ def strokes_from_session(session) -> list[StrokeCurves]:
     """The strokes of a :class:`core.stroke_session.SketchSession` as output items."""
     return [StrokeCurves(session.curves(k), session.tangent_joins(k), session.closed(k))
             for k in range(session.n_strokes)]
+
+
+def joins_from_session(session) -> list[tuple]:
+    """The session's snapped joins between strokes, for ``joins=``."""
+    return list(session.joins())

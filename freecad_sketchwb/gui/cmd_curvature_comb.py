@@ -20,6 +20,34 @@ from .panel_base import PreviewPanel, spin_row
 
 __all__ = ["CurvatureCombCommand", "CombPanel", "selected_edges", "COMMANDS"]
 
+class FitPixmapLabel(QtGui.QLabel):
+    """A picture that shrinks with the panel (aspect kept): a narrow combo view does not clip it."""
+
+    def __init__(self):
+        super().__init__("")
+        self._source = None
+        self.setMinimumSize(120, 80)
+        self.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.setAlignment(QtCore.Qt.AlignLeft | QtCore.Qt.AlignTop)
+
+    def set_source(self, pm) -> None:
+        self._source = pm
+        self._fit()
+
+    def _fit(self) -> None:
+        if self._source is None or self._source.isNull():
+            return
+        w = max(self.width(), 120)
+        pm = self._source.scaledToWidth(min(w, self._source.width()), QtCore.Qt.SmoothTransformation)
+        self.setPixmap(pm)
+        self.setFixedHeight(pm.height())
+
+    def resizeEvent(self, event):  # noqa: N802 - Qt API
+        super().resizeEvent(event)
+        if self._source is not None and (self.pixmap() is None or self.pixmap().width() != min(self.width(), self._source.width())):
+            self._fit()
+
+
 #: Scale slider: factor 10**(value / SCALE_STEPS) on the automatic scale, value in -2..+2 decades.
 SCALE_STEPS = 50
 
@@ -53,7 +81,7 @@ class CombPanel(PreviewPanel):
     TRANSACTION = "Curvature comb"
 
     def __init__(self, links):
-        from core.curvature import auto_scale
+        from core.curvature import auto_scale, extent
 
         from .curvature_comb import edge_curves
 
@@ -61,6 +89,7 @@ class CombPanel(PreviewPanel):
         edges = selected_edges(links)
         self.curves = edge_curves(edges)  # raises CurveError before anything is shown
         self.auto = auto_scale(self.curves)
+        self.size = extent(self.curves)
         super().__init__(links[0][0].Document)
         try:
             self._build()
@@ -69,17 +98,27 @@ class CombPanel(PreviewPanel):
             raise
 
     def _build(self) -> None:
+        from core.curvature import AUTO_PERCENTILE, AUTO_TOOTH_FRACTION
+
         from .curvature_comb import CombOverlay
 
         self.overlay = CombOverlay()
         self.last_update_ms = float("nan")
-        self.layout.addWidget(QtGui.QLabel(f"{len(self.curves)} edges; automatic scale {self.auto:.4g} mm\u00b2"))
+        head = QtGui.QLabel(f"{len(self.curves)} edges. Tooth length = curvature \u00d7 scale; at \u00d71 the "
+                            f"longest teeth are {AUTO_TOOTH_FRACTION:.0%} of the selection's size "
+                            f"({self.size:.3g} mm; the top {100 - AUTO_PERCENTILE:g} % of the length, where "
+                            "curvature spikes, is not counted).")
+        head.setObjectName("sketchwbCombInfo")
+        head.setWordWrap(True)
+        self.layout.addWidget(head)
         self.scale = QtGui.QSlider(QtCore.Qt.Horizontal)
         self.scale.setObjectName("sketchwbCombScale")
         self.scale.setRange(-2 * SCALE_STEPS, 2 * SCALE_STEPS)
         self.scale.setValue(0)
         self.scale.setToolTip("Tooth length per curvature: x0.01 .. x100 of the automatic scale")
         self.scale_label = QtGui.QLabel("")
+        self.scale_label.setObjectName("sketchwbCombScaleLabel")
+        self.scale_label.setWordWrap(True)
         self.layout.addWidget(self.scale_label)
         self.layout.addWidget(self.scale)
         self.density = QtGui.QSpinBox()
@@ -87,9 +126,8 @@ class CombPanel(PreviewPanel):
         self.density.setRange(2, 2000)
         self.density.setValue(100)
         self.layout.addLayout(spin_row("Teeth per edge:", self.density))
-        self.plot = QtGui.QLabel("")
+        self.plot = FitPixmapLabel()
         self.plot.setObjectName("sketchwbCurvaturePlot")
-        self.plot.setMinimumHeight(200)
         self.layout.addWidget(self.plot)
         self.finish_layout()
         self.scale.valueChanged.connect(lambda _v: self.refresh())
@@ -102,26 +140,28 @@ class CombPanel(PreviewPanel):
         return 10.0 ** (self.scale.value() / SCALE_STEPS)
 
     def compute(self) -> None:
-        from core.curvature import comb
+        from core.curvature import AUTO_TOOTH_FRACTION, comb
 
         t0 = time.perf_counter()
         s = self.auto * self.factor
         self.combs = [comb(c, int(self.density.value()), s) for c in self.curves]
         self.overlay.set_combs(self.combs)
-        self.scale_label.setText(f"Scale: x{self.factor:.3g} ({s:.4g} mm per 1/mm)")
+        f = self.factor
+        self.scale_label.setText(f"Scale \u00d7{f:.3g}: longest teeth {f * AUTO_TOOTH_FRACTION:.0%} of the size "
+                                 f"(tooth = curvature \u00d7 {s:.3g} mm\u00b2)")
         self.last_update_ms = (time.perf_counter() - t0) * 1e3
 
     def _plot(self) -> None:
         from .curvature_plot import plot_png
 
         try:
-            png = plot_png(self.curves, "curvature along the selection")
+            png = plot_png(self.curves, "curvature along the selection", width_px=320, height_px=220)
         except ImportError as err:  # matplotlib missing: the comb still works
             self.plot.setText(f"No plot: {err}")
             return
         pm = QtGui.QPixmap()
         pm.loadFromData(png, "PNG")
-        self.plot.setPixmap(pm)
+        self.plot.set_source(pm)
         self.plot_png = png
 
     def getStandardButtons(self) -> int:

@@ -12,12 +12,19 @@ in orange.  The panel edits the session only (nothing in the document):
 * "C0 / C1" sets the selected segment's continuity (a join is tangent where
   both segments beside it are C1);
 * Coarser / Finer (keys ``-`` / ``+`` in the 3D view or the panel, PageDown /
-  PageUp in the panel: the view's navigation zooms with them), Undo / Redo (keys ``Z`` / ``Y``, unlimited), Remove point (the
-  split point at the end of the selected segment), Delete stroke.
+  PageUp in the panel: the view's navigation zooms with them), Undo / Redo (keys ``Z`` / ``Y``, unlimited),
+  Drop point (the split point at the end of the selected segment), Delete (the selected stroke);
+* an open stroke whose end comes within :data:`SNAP_PIXELS` pixels (or 8 % of its
+  length) of a free end of an earlier open stroke is joined to it
+  (:meth:`core.stroke_session.SketchSession.add_stroke`): a coincident constraint in the sketch.
+
+The panel is laid out for a narrow combo view (250 px): wrapped labels, short
+list rows (the details in each row's tooltip), combo boxes that may shrink.
 
 OK (or Escape / Enter in the 3D view) commits every stroke in one undo
-transaction - into the selected sketch, or a new sketch on the drawing plane,
-or as Part wires - and ends the command; Cancel discards them and leaves the
+transaction - into the selected sketch, or a new sketch on the drawing plane
+(inside the active Part Design Body, attached to the selected planar face when
+that face belongs to the same Body or none), or as Part wires - and ends the command; Cancel discards them and leaves the
 document as it was.
 """
 
@@ -40,6 +47,16 @@ RESULT_COLOR = (0.1, 0.3, 0.8)
 SELECTED_COLOR = (1.0, 0.45, 0.0)
 POINT_COLOR = (0.85, 0.0, 0.0)
 DISPLAY_SAMPLES = 120  # per segment
+
+
+def _narrow(combo) -> None:
+    """A combo box that may get narrower than its longest item (a narrow combo view)."""
+    combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+    combo.setMinimumContentsLength(4)
+
+
+#: Stroke ends this many screen pixels apart (or closer) are joined, whatever the strokes' size.
+SNAP_PIXELS = 10
 
 
 class StrokeOverlay:
@@ -144,24 +161,30 @@ class SketchStrokePanel(PreviewPanel):
 
     def _build(self) -> None:
         info = QtGui.QLabel(
-            f"Draw with the left mouse button on the {self.plane.description}. "
-            "Keys in the 3D view: - / + coarser / finer (PageDown / PageUp in the panel), Z / Y undo / redo, "
-            "Esc or Enter finish (OK)."
+            f"Draw with the left mouse button on the {self.plane.description}. Strokes whose ends meet are joined. "
+            "Keys in the view: - / + coarser / finer, Z / Y undo / redo, Esc or Enter: OK."
         )
+        info.setToolTip("In the panel PageDown / PageUp also make the selected item coarser / finer "
+                        "(in the 3D view they zoom).")
         info.setObjectName("sketchwbStrokeInfo")
         info.setWordWrap(True)
         self.layout.addWidget(info)
         self.list = QtGui.QListWidget()
         self.list.setObjectName("sketchwbSegmentList")
         self.list.setMinimumHeight(120)
+        self.list.setMinimumWidth(60)
+        self.list.setTextElideMode(QtCore.Qt.ElideRight)
+        self.list.setToolTip("A stroke row: the whole stroke; a segment row: that segment (details in each row's tooltip)")
         self.list.currentRowChanged.connect(self._on_row)
         self.layout.addWidget(self.list)
         self.stroke_slider = self._slider("sketchwbStrokeLevel", "Every segment of the stroke at this real level")
         self.stroke_label = QtGui.QLabel("Stroke level:")
+        self.stroke_label.setWordWrap(True)
         self.layout.addWidget(self.stroke_label)
         self.layout.addWidget(self.stroke_slider)
         self.segment_slider = self._slider("sketchwbSegmentLevel", "The selected segment's real level")
         self.segment_label = QtGui.QLabel("Segment level:")
+        self.segment_label.setWordWrap(True)
         self.layout.addWidget(self.segment_label)
         self.layout.addWidget(self.segment_slider)
         self.stroke_slider.valueChanged.connect(lambda v: self._on_slider(None, v))
@@ -169,6 +192,7 @@ class SketchStrokePanel(PreviewPanel):
         self.cont = QtGui.QComboBox()
         self.cont.setObjectName("sketchwbSegmentContinuity")
         self.cont.addItems(["C0", "C1"])
+        _narrow(self.cont)
         self.cont.setToolTip("Kept at the selected segment's joins: C0 points; C1 also tangents (tangent "
                              "where both neighbours are C1)")
         self.cont.currentIndexChanged.connect(self._on_continuity)
@@ -182,17 +206,22 @@ class SketchStrokePanel(PreviewPanel):
         self.b_redo = self._button("Redo (Y)", "sketchwbRedo", "Redo", self.redo, row2)
         self.layout.addLayout(row2)
         row3 = QtGui.QHBoxLayout()
-        self.b_remove = self._button("Remove point", "sketchwbRemovePoint",
+        self.b_remove = self._button("Drop point", "sketchwbRemovePoint",
                                      "Reject the split point at the end of the selected segment", self.remove_point, row3)
-        self.b_delete = self._button("Delete stroke", "sketchwbDeleteStroke", "Delete the selected stroke",
+        self.b_delete = self._button("Delete", "sketchwbDeleteStroke", "Delete the selected stroke",
                                      self.delete_stroke, row3)
         self.layout.addLayout(row3)
         self.output = QtGui.QComboBox()
         self.output.setObjectName("sketchwbStrokeOutput")
         self.output.addItems(list(OUTPUTS))
+        _narrow(self.output)
         if self.plane.sketch is not None:
             self.output.setToolTip(f"Strokes go into {self.plane.sketch.Label}")
         self.layout.addLayout(spin_row("Output:", self.output))
+        self.target_label = QtGui.QLabel(self._target_text())
+        self.target_label.setObjectName("sketchwbStrokeTarget")
+        self.target_label.setWordWrap(True)
+        self.layout.addWidget(self.target_label)
         self.status = QtGui.QLabel("No stroke yet.")
         self.status.setObjectName("sketchwbStrokeStatus")
         self.status.setWordWrap(True)
@@ -221,7 +250,7 @@ class SketchStrokePanel(PreviewPanel):
 
         t0 = time.perf_counter()
         try:
-            k = self.session.add_stroke(points, times, pressure)
+            k = self.session.add_stroke(points, times, pressure, snap_min=SNAP_PIXELS * self.recorder.pixel_size())
         except CurveError as err:
             self.error_label.setText(f"Stroke ignored: {err}")
             return
@@ -363,13 +392,23 @@ class SketchStrokePanel(PreviewPanel):
         try:
             self.list.clear()
             self._rows = []
+            joins = s.joins()
             for k in range(s.n_strokes):
                 st = s.state(k)
                 closed = ", closed" if s.closed(k) else ""
-                self.list.addItem(f"Stroke {k + 1}: {st.n_segments} segments{closed}")
+                joined = [f"{e} joined to stroke {kb + 1}'s {eb}" for ka, e, kb, eb in joins if ka == k]
+                joined += [f"{eb} joined to stroke {ka + 1}'s {e}" for ka, e, kb, eb in joins if kb == k]
+                item = QtGui.QListWidgetItem(f"Stroke {k + 1}: {st.n_segments} seg.{closed}"
+                                             + (" \u2194" * bool(joined)))
+                item.setToolTip(f"Stroke {k + 1}: {st.n_segments} segments{closed}"
+                                + ("; " + "; ".join(joined) if joined else ""))
+                self.list.addItem(item)
                 self._rows.append((k, None))
+                fin = s.model(k).finest_levels(st.params)
                 for i in range(st.n_segments):
-                    self.list.addItem("    " + s.describe(k, i))
+                    item = QtGui.QListWidgetItem(f"  {i + 1}: L{st.levels[i]:.2f}/{fin[i]} {st.continuity[i]}")
+                    item.setToolTip(f"Stroke {k + 1}, " + s.describe(k, i))
+                    self.list.addItem(item)
                     self._rows.append((k, i))
             have = self.target is not None
             if have:
@@ -377,14 +416,14 @@ class SketchStrokePanel(PreviewPanel):
                 k, i = self.target
                 self.stroke_slider.setRange(0, int(round(s.finest(k) * STEPS_PER_LEVEL)))
                 self.stroke_slider.setValue(int(round(s.level(k) * STEPS_PER_LEVEL)))
-                self.stroke_label.setText(f"Stroke {k + 1} level: {s.level(k):.2f} (0 .. {s.finest(k):g})")
+                self.stroke_label.setText(f"Stroke {k + 1} level {s.level(k):.2f} (0..{s.finest(k):g})")
                 if i is not None:
                     self.segment_slider.setRange(0, int(round(s.finest(k, i) * STEPS_PER_LEVEL)))
                     self.segment_slider.setValue(int(round(s.level(k, i) * STEPS_PER_LEVEL)))
-                    self.segment_label.setText(f"Segment {i + 1} level: {s.level(k, i):.2f} (0 .. {s.finest(k, i):g})")
+                    self.segment_label.setText(f"Segment {i + 1} level {s.level(k, i):.2f} (0..{s.finest(k, i):g})")
                     self.cont.setCurrentIndex(self.cont.findText(s.state(k).continuity[i]))
                 else:
-                    self.segment_label.setText("Segment level: select a segment in the list")
+                    self.segment_label.setText("Segment level: pick a segment in the list")
             for w in (self.stroke_slider, self.b_coarser, self.b_finer, self.b_remove, self.b_delete):
                 w.setEnabled(have)
             self.segment_slider.setEnabled(have and self.target[1] is not None)
@@ -393,8 +432,8 @@ class SketchStrokePanel(PreviewPanel):
             self.b_redo.setEnabled(s.can_redo)
             n_seg = sum(s.state(k).n_segments for k in range(s.n_strokes))
             self.status.setText(
-                f"{s.n_strokes} strokes, {n_seg} segments; {s.history_length} editing steps"
-                + (f"; last stroke analysed in {self.last_stroke_ms:.0f} ms" if self.stroke_ms else "")
+                f"{s.n_strokes} strokes, {n_seg} segments, {len(joins)} joins; {s.history_length} steps"
+                + (f"; last stroke {self.last_stroke_ms:.0f} ms" if self.stroke_ms else "")
             )
         finally:
             self._syncing = False
@@ -416,17 +455,19 @@ class SketchStrokePanel(PreviewPanel):
             self.close()
             return True
         strokes = so.strokes_from_session(self.session)
+        joins = so.joins_from_session(self.session)
         doc = self.doc
+        body, support = self._destination()
         doc.openTransaction(self.TRANSACTION)
         try:
             if self.output.currentText() == OUTPUTS[1]:
-                so.make_part_wires(doc, self.plane.placement(), strokes)
+                so.make_part_wires(doc, self.plane.placement(), strokes, joins=joins)
             else:
                 sk = self.plane.sketch
                 if sk is not None:
-                    so.make_sketch(doc, None, strokes, sketch=sk)
+                    so.make_sketch(doc, None, strokes, sketch=sk, joins=joins)
                 else:
-                    so.make_sketch(doc, self.plane.placement(), strokes)
+                    so.make_sketch(doc, self.plane.placement(), strokes, joins=joins, body=body, support=support)
         except (CurveError, Exception) as err:  # noqa: BLE001 - report, keep the document as it was
             doc.abortTransaction()
             App.Console.PrintError(f"sketchwb {self.TITLE}: {err}\n")
@@ -435,6 +476,33 @@ class SketchStrokePanel(PreviewPanel):
         doc.commitTransaction()
         self.close()
         return True
+
+    def _active_body(self):
+        try:
+            body = self.view.getActiveObject("pdbody")
+        except Exception:  # noqa: BLE001 - a view without active objects
+            return None
+        return body if body is not None and body.Document == self.doc else None
+
+    def _destination(self):
+        """(Body or None, face support or None) of a new sketch: the active Part Design Body,
+        and the selected face when it lies in the same container (a link out of a Body is refused)."""
+        body = self._active_body()
+        support = self.plane.support
+        if support is not None:
+            parent = support[0].getParentGeoFeatureGroup()
+            if parent != body:
+                support = None
+        return body, support
+
+    def _target_text(self) -> str:
+        if self.plane.sketch is not None:
+            return f"Into sketch {self.plane.sketch.Label}."
+        body, support = self._destination()
+        where = f"a new sketch in {body.Label}" if body is not None else "a new sketch"
+        if support is not None:
+            where += f", attached to {support[0].Label}.{support[1]}"
+        return f"OK: {where} (or Part wires)."
 
     def close(self) -> None:
         if self.closed:

@@ -50,6 +50,8 @@ class WorkPlane:
     n: np.ndarray
     description: str = ""
     sketch: object = None
+    #: ``(obj, "FaceN")`` when the plane is a selected face: a new sketch is attached to it.
+    support: object = None
 
     @classmethod
     def from_axes(cls, origin, normal, xdir, description="", sketch=None) -> "WorkPlane":
@@ -138,11 +140,15 @@ def choose_plane(selection, view) -> WorkPlane:
             return WorkPlane.from_placement(obj.getGlobalPlacement(), f"sketch {obj.Label}", sketch=obj)
         faces = [sub for sub in s.SubElementNames if sub.startswith("Face")]
         if faces:
-            face = obj.Shape.getElement(faces[0])  # in global coordinates for top-level objects
+            from freecad_sketchwb.sketcher_out import global_face
+
+            face = global_face(obj, faces[0])
             fp = _face_plane(face)
             if fp is None:
                 raise CurveError(f"{obj.Label}.{faces[0]} is not planar; select a sketch, a planar face, or nothing")
-            return WorkPlane.from_axes(*fp, description=f"face {obj.Label}.{faces[0]}")
+            wp = WorkPlane.from_axes(*fp, description=f"face {obj.Label}.{faces[0]}")
+            wp.support = (obj, faces[0])
+            return wp
         raise CurveError(f"cannot draw on {obj.Label}{'.' + s.SubElementNames[0] if s.SubElementNames else ''}; "
                          "select a sketch, a planar face, or nothing (working plane)")
     wp = _draft_plane()
@@ -200,6 +206,18 @@ class StrokeRecorder:
             d = np.array(list(self.view.getViewDirection()), dtype=float)
         q = self.plane.intersect(p, d)
         return None if q is None else self.plane.to_plane(q)[0]
+
+    def pixel_size(self) -> float:
+        """Plane distance between the points under two neighbouring pixels in the view's middle."""
+        try:
+            w, h = self.view.getSize()
+        except Exception:  # noqa: BLE001 - no size: the middle of a small view
+            w, h = 200, 200
+        a = self.project((w // 2, h // 2))
+        b = self.project((w // 2 + 10, h // 2))
+        if a is None or b is None:
+            return 0.0
+        return float(np.linalg.norm(b - a)) / 10.0
 
     # ------------------------------------------------------------ events
     def press(self, pos) -> None:

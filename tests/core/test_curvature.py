@@ -105,14 +105,32 @@ def test_parabola_comb_tip_lengths():
     np.testing.assert_allclose(cb.arc_length[-1], parabola_s(a, 1.0) - parabola_s(a, -1.0), rtol=1e-9)
 
 
-def test_auto_scale_longest_tooth():
-    c = circle(2.0)
+@pytest.mark.parametrize("r", [0.05, 2.0, 300.0])
+def test_auto_scale_circle_teeth_are_a_fifth_of_the_diagonal(r):
+    # circle of radius r: kappa = 1/r, bounding-box diagonal 2 sqrt(2) r; rule: tooth = 0.2 * diagonal
+    c = circle(r, (7.0, -3.0))
     s = auto_scale([c])
+    np.testing.assert_allclose(s, 0.2 * 2 * math.sqrt(2) * r * r, rtol=1e-6)
     cb = comb(c, 16, scale=s)
-    extent = math.hypot(4.0, 4.0)
-    np.testing.assert_allclose(np.max(np.linalg.norm(cb.tips - cb.base, axis=1)), 0.25 * extent, rtol=1e-3)
+    np.testing.assert_allclose(np.linalg.norm(cb.tips - cb.base, axis=1), 0.2 * 2 * math.sqrt(2) * r, rtol=1e-6)
     line = BSplineCurve(3, uniform_knots(1), [[0, 0], [1, 0], [2, 0], [3, 0]])
     assert auto_scale([line]) == 1.0
+
+
+def test_auto_scale_ignores_a_short_spike():
+    # a big circle (r = 10) and, inside it, a tiny one (r = 0.1, 1 % of the total length): the 95th
+    # percentile of the curvature over arc length is the big circle's 1/10, the box is the big one's
+    big, tiny = circle(10.0), circle(0.1, (2.0, 1.0))
+    s = auto_scale([big, tiny])
+    np.testing.assert_allclose(s * (1 / 10.0), 0.2 * 2 * math.sqrt(2) * 10.0, rtol=1e-6)
+    # the maximum rule would have made every big-circle tooth 100 times shorter
+    assert s > 50 * auto_scale([big, tiny], percentile=100.0)
+    # straight but for a short bend: the bend sets the scale (not 1)
+    arc = parabola(5.0, -0.02, 0.02)
+    seg = BSplineCurve(1, [0, 0, 1, 1], [[0.02, 0.002], [40.0, 0.002]])
+    kmax = parabola_k(5.0, 0.0)
+    D = float(np.hypot(40.0 + 0.02, 0.002))
+    np.testing.assert_allclose(auto_scale([seg, arc]), 0.2 * D / kmax, rtol=1e-3)
 
 
 def test_bad_input_is_refused_clearly():

@@ -243,3 +243,85 @@ def test_undo_redo_against_a_plain_history(corner_model, ops):
         assert sess.state(0) == seen[k]
         if k:
             assert sess.undo()
+
+
+# ------------------------------------------------------------ joining strokes end to end
+def _pieces(xy, t, n):
+    """A stroke cut into n pieces; each piece after the first starts one sample after the cut
+    (the pen lifted and put down again a sample later), so the ends do not meet exactly."""
+    cuts = [int(round(len(xy) * k / n)) for k in range(n + 1)]
+    return [(xy[a + (1 if a else 0):b], t[a + (1 if a else 0):b]) for a, b in zip(cuts[:-1], cuts[1:])]
+
+
+def _polyline_length(P):
+    return float(np.sum(np.linalg.norm(np.diff(P, axis=0), axis=1)))
+
+
+def _shoelace(P):
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def test_pieces_of_a_real_rectangle_join_into_one_closed_profile(shared_data):
+    from core.points_io import read_strokes
+
+    rects = [s for s in read_strokes(shared_data / "strokes" / "dollar1-s02-s05.jsonl") if s.meta["class"] == "rectangle"]
+    tested = 0
+    for s in rects[:12]:
+        xy = np.c_[s.xy[:, 0], -s.xy[:, 1]]
+        for n in (2, 3, 4):
+            pcs = _pieces(xy, s.t, n)
+            # the oracle's rule, from the raw samples: consecutive pieces and last -> first meet when the
+            # gap is within 8 % of the longer piece's polyline length; keep the clear cases only
+            gaps = [(np.linalg.norm(pcs[i][0][-1] - pcs[(i + 1) % n][0][0]),
+                     0.08 * max(_polyline_length(pcs[i][0]), _polyline_length(pcs[(i + 1) % n][0]))) for i in range(n)]
+            if any(g > 0.8 * tol for g, tol in gaps) or close_points(pcs[-1][0])[1]:
+                continue
+            tested += 1
+            sess = SketchSession()
+            for P, T in pcs:
+                sess.add_stroke(P, T)
+            want = sorted([(i + 1, "start", i, "end") for i in range(n - 1)] + [(n - 1, "end", 0, "start")])
+            assert sorted(sess.joins()) == want
+            assert sess.free_ends() == []
+            # ends exactly equal at every join, whatever level is chosen
+            sess.set_level(0, None, 1.5)
+            first = [sess.curves(k)[0].poles[0] for k in range(n)]
+            last = [sess.curves(k)[-1].poles[-1] for k in range(n)]
+            for k in range(n):
+                assert np.array_equal(last[k], first[(k + 1) % n])
+            # the joined profile encloses the rectangle the pen drew (area within 3 %)
+            P = np.vstack([c(np.linspace(*c.domain, 400)) for k in range(n) for c in sess.curves(k)])
+            assert abs(_shoelace(P) / _shoelace(xy) - 1) < 0.03
+    assert tested >= 5, f"only {tested} clear cases among the rectangles"
+
+
+def test_snapping_is_local_and_undoable():
+    X, T = corner_stroke()
+    sess = SketchSession()
+    sess.add_stroke(X, T)
+    end = sess.curves(0)[-1].poles[-1]
+    s = np.linspace(0, 1, 200)
+    tail = np.c_[end[0] + 3.0 + 60 * s, end[1] + 2.0 + 20 * s**2]  # starts 3.6 from the end: within 8 % of 100+
+    ref = StrokeModel(tail, None)
+    k = sess.add_stroke(tail)
+    assert sess.joins() == [(1, "start", 0, "end")]
+    m = sess.model(k)
+    assert np.array_equal(m.end_point("start"), end)
+    # only the poles next to the start moved (SNAP_RAMP of them, linearly less): the far half is untouched
+    a, b = m.curve.domain
+    u = np.linspace(a + 0.5 * (b - a), b, 50)
+    np.testing.assert_allclose(m.curve(u), ref.curve(u), rtol=0, atol=1e-12)
+    # undo: the joined stroke is gone, the first stroke's end is free again; a far stroke does not snap
+    sess.undo()
+    assert sess.joins() == [] and len(sess.free_ends()) == 2
+    far = tail + [0.0, 40.0]
+    sess.add_stroke(far)
+    assert sess.joins() == []
+    # a deleted stroke's join disappears with it
+    sess.undo()
+    sess.redo()
+    sess.undo()
+    sess.add_stroke(tail)
+    sess.delete_stroke(0)
+    assert sess.joins() == [] and len(sess.free_ends()) == 2

@@ -8,4 +8,4 @@ import pytest
 
 pytest.importorskip("FreeCAD", reason="FreeCAD is not importable here; scripts/test.sh runs this inside freecadcmd")
 
-from freecad_sketchwb.fc_tests_sketch import TestCurvatureCombEdges, TestSketcherOutput  # noqa: E402,F401
+from freecad_sketchwb.fc_tests_sketch import TestCurvatureCombEdges, TestPartDesign, TestSketcherOutput  # noqa: E402,F401

@@ -108,6 +108,51 @@ def constraint_kinds(sk):
     return [c.Type for c in sk.Constraints]
 
 
+NARROW = 260
+
+
+def narrow(t, p, what, width=NARROW):
+    """Make the Combo View ``width`` px wide and check that the panel fits in it (nothing clipped
+    on the right: the form's right edge inside the dock). Returns the width to restore."""
+    combo = t.mw.findChild(QtGui.QDockWidget, "Combo View")
+    if combo is None:
+        t.check(False, "Combo View dock not found")
+        return None
+    old = combo.width()
+    t.mw.resizeDocks([combo], [width], QtCore.Qt.Horizontal)
+    t.process(10)
+    right = p.form.mapTo(combo, QtCore.QPoint(p.form.width(), 0)).x()
+    t.check(right <= combo.width(), f"{what}: the panel fits a {combo.width()} px Combo View "
+            f"(its right edge at {right} px, minimum width {p.form.minimumSizeHint().width()} px)")
+    return old
+
+
+def restore_width(t, old):
+    combo = t.mw.findChild(QtGui.QDockWidget, "Combo View")
+    if combo is not None and old:
+        t.mw.resizeDocks([combo], [old], QtCore.Qt.Horizontal)
+        t.process(5)
+
+
+def shoelace_of_sketch(sk, n=800):
+    """Area enclosed by the sketch's geometry (OCC's evaluation, sketch coordinates), in geometry order."""
+    import numpy as np
+
+    P = []
+    for g in sk.Geometry:
+        a, b = g.FirstParameter, g.LastParameter
+        P += [[v.x, v.y] for v in (g.value(a + (b - a) * k / (n - 1)) for k in range(n))]
+    P = np.array(P)
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def pieces(xy, t, n):
+    """n pieces of a stroke; each after the first starts one sample after the cut."""
+    cuts = [int(round(len(xy) * k / n)) for k in range(n + 1)]
+    return [(xy[a + (1 if a else 0):b], t[a + (1 if a else 0):b]) for a, b in zip(cuts[:-1], cuts[1:])]
+
+
 # --------------------------------------------------------------------- steps
 def step_sketch_rectangle_pads(t):
     import numpy as np
@@ -131,8 +176,10 @@ def step_sketch_rectangle_pads(t):
         t.check(sess.state(0).n_segments == 4, f"rectangle: 4 segments ({sess.state(0).n_segments})")
         t.say(f"measured: rectangle stroke ({n_pts} samples) end -> segments shown {p.last_stroke_ms:.0f} ms")
     t.check(t.doc_state(doc) == before, "panel open with a stroke: document unchanged")
-    t.shot("sketch_01_rectangle", "Sketch stroke: a replayed $1 rectangle (grey), its 4 segments (blue/orange), "
-           "3 proposed points (red)")
+    old = narrow(t, p, "Sketch stroke")
+    t.shot("sketch_01_rectangle", f"Sketch stroke in a {NARROW} px Combo View: a replayed $1 rectangle (grey), "
+           "its 4 segments (blue), 3 proposed points (red); short list rows, wrapped labels")
+    restore_width(t, old)
     p.select(0, None)
     p.set_level(2.0)
     t.click("ok")
@@ -326,7 +373,23 @@ def step_curvature_comb(t):
     t.check(Gui.isCommandActive("Sketchwb_CurvatureComb"), "Curvature comb active with a sketch selected")
     t.run_command("Sketchwb_CurvatureComb")
     p = t.panel()
+    import numpy as np
+
     n_edges = len(sk.Shape.Edges)
+    # the default: the 95th percentile of the tooth lengths (teeth equally spaced in arc length, all edges)
+    # is 1/5 of the selection's bounding-box diagonal (OCC's optimal box of the sketch's shape)
+    lengths = np.concatenate([np.linalg.norm(c.tips - c.base, axis=1) for c in p.combs])
+    steps = np.concatenate([np.full(len(c.base), c.arc_length[-1] / len(c.base)) for c in p.combs])
+    o = np.argsort(lengths)
+    q95 = lengths[o][np.searchsorted(np.cumsum(steps[o]), 0.95 * steps.sum())]
+    bb = sk.Shape.optimalBoundingBox() if hasattr(sk.Shape, "optimalBoundingBox") else sk.Shape.BoundBox
+    diag = bb.DiagonalLength
+    t.check(abs(q95 / (0.2 * diag) - 1) < 0.05, f"default comb: 95th-percentile tooth {q95:.3g} mm = 1/5 of the "
+            f"diagonal {diag:.3g} mm ({q95 / diag:.1%})")
+    t.say(f"measured: default comb longest tooth {lengths.max():.3g} mm, 95th percentile {q95:.3g} mm, "
+          f"selection diagonal {diag:.3g} mm")
+    info = t.widget(QtGui.QLabel, "sketchwbCombInfo").text()
+    t.check("20%" in info and "mm\u00b2" not in info, f"the comb panel states the scale in words ({info!r})")
     t.check(p.overlay.n_teeth == 100 * n_edges, f"100 teeth per edge ({p.overlay.n_teeth} for {n_edges} edges)")
     dens = t.widget(QtGui.QSpinBox, "sketchwbCombDensity")
     dens.setValue(40)
@@ -340,8 +403,11 @@ def step_curvature_comb(t):
     t.say(f"measured: comb update ({n_edges} edges x 40 teeth) median {statistics.median(times):.1f} ms")
     plot = t.widget(QtGui.QLabel, "sketchwbCurvaturePlot")
     t.check(plot.pixmap() is not None and not plot.pixmap().isNull(), "curvature plot shown (matplotlib)")
-    scale.setValue(20)
-    t.shot("sketch_06_comb", "Curvature comb on the handdrawn sketch (40 teeth per edge) and the curvature plot")
+    scale.setValue(0)
+    old = narrow(t, p, "Curvature comb")
+    t.shot("sketch_06_comb", f"Curvature comb at the default scale (longest teeth 1/5 of the size) on the handdrawn "
+           f"sketch, 40 teeth per edge, and the curvature plot, in a {NARROW} px Combo View")
+    restore_width(t, old)
     with open(os.path.join(os.environ.get("SKETCHWB_SCREENSHOTS", "/tmp"), "sketch_07_plot.png"), "wb") as f:
         f.write(p.plot_png)
     ok, _cancel = t.task_buttons()
@@ -354,5 +420,115 @@ def step_curvature_comb(t):
     t.check(t.doc_state(doc) == before, "the comb changed nothing in the document")
 
 
+def step_sketch_joined_strokes(t):
+    """A rectangle drawn as 3 strokes one after another (a $1 rectangle cut in 3, each piece starting one
+    sample after the cut): the ends snap, one closed profile that pads."""
+    import numpy as np
+
+    doc = new_doc(t, "SketchJoin")
+    p = open_panel(t)
+    w = gl_widget()
+    s = _stroke("rectangle")
+    m = screen_map([s.xy], w)
+    pcs = pieces(s.xy, s.t, 3)
+    for xy, ts in pcs:
+        replay(t, w, m(xy), ts)
+    sess = p.session
+    t.check(sess.n_strokes == 3, f"3 strokes recorded ({sess.n_strokes})")
+    joins = sess.joins()
+    t.check(sorted(joins) == [(1, "start", 0, "end"), (2, "end", 0, "start"), (2, "start", 1, "end")],
+            f"each stroke's start snapped onto the previous end, the last end onto the first start ({joins})")
+    gaps = [float(np.linalg.norm(sess.curves(k)[-1].poles[-1] - sess.curves((k + 1) % 3)[0].poles[0])) for k in range(3)]
+    t.check(max(gaps) == 0.0, f"joined ends are the same points (gaps {gaps})")
+    raw = [float(np.linalg.norm(sess.model(k).raw[-1] - sess.model((k + 1) % 3).raw[0])) for k in range(3)]
+    t.say("measured: replayed gaps between the pieces' raw ends (model units): " + " ".join(f"{g:.2f}" for g in raw))
+    t.shot("sketch_08_joined", "three strokes drawn one after another round a rectangle, their ends snapped together")
+    t.click("ok")
+    sk = doc.getObject("SketchStroke")
+    if not t.check(sk is not None, "sketch created from the joined strokes"):
+        return
+    n_inner = sum(sess.state(k).n_segments - 1 for k in range(3))
+    kinds = constraint_kinds(sk)
+    t.check(kinds.count("Coincident") == n_inner + 3, f"{n_inner} joins inside strokes + 3 between them ({kinds})")
+    t.check(sk.solve() == 0 and len(sk.Shape.Wires) == 1 and sk.Shape.Wires[0].isClosed(),
+            "the sketch solves and is one closed wire")
+    body = doc.addObject("PartDesign::Body", "Body")
+    body.addObject(sk)
+    pad = body.newObject("PartDesign::Pad", "Pad")
+    pad.Profile = sk
+    pad.Length = 10
+    doc.recompute()
+    area = shoelace_of_sketch(sk)
+    ok = pad.isValid() and pad.Shape.isValid() and abs(pad.Shape.Volume / (10 * area) - 1) < 1e-3
+    t.check(ok, f"the joined strokes pad: volume {pad.Shape.Volume:.1f} = 10 x shoelace area {area:.1f}")
+
+
+def _base_body(doc):
+    import Part
+    import Sketcher
+
+    body = doc.addObject("PartDesign::Body", "Body")
+    base = body.newObject("Sketcher::SketchObject", "Base")
+    V = App.Vector
+    P = [V(-30, -20, 0), V(30, -20, 0), V(30, 20, 0), V(-30, 20, 0)]
+    for i in range(4):
+        base.addGeometry(Part.LineSegment(P[i], P[(i + 1) % 4]), False)
+    base.addConstraint([Sketcher.Constraint("Coincident", i, 2, (i + 1) % 4, 1) for i in range(4)])
+    pad = body.newObject("PartDesign::Pad", "Pad")
+    pad.Profile = base
+    pad.Length = 10
+    doc.recompute()
+    return body, pad
+
+
+def step_sketch_on_pad_face_in_body(t):
+    """Part Design: a face of a Pad selected, the Body active -> the new sketch is inside the Body,
+    attached to that face (FlatFace), and pockets at once."""
+    doc = new_doc(t, "SketchBody")
+    body, pad = _base_body(doc)
+    Gui.ActiveDocument.ActiveView.setActiveObject("pdbody", body)
+    Gui.SendMsgToActiveView("ViewFit")
+    t.process(3)
+    top = next(f"Face{i}" for i, f in enumerate(pad.Shape.Faces, 1)
+               if abs(f.CenterOfMass.z - 10) < 1e-9 and f.normalAt(0, 0).z > 0.99)
+    t.select(pad, top)
+    p = open_panel(t)
+    text = t.widget(QtGui.QLabel, "sketchwbStrokeTarget").text()
+    t.check(f"in {body.Label}" in text and f"attached to {pad.Label}.{top}" in text, f"the panel says where OK puts it ({text!r})")
+    old = narrow(t, p, "Sketch stroke on a face")
+    w = gl_widget()
+    s = _stroke("rectangle", rep=2)
+    m = screen_map([s.xy], w, fill=0.3)
+    replay(t, w, m(s.xy), s.t)
+    t.check(p.session.n_strokes == 1 and p.session.closed(0), "a closed stroke drawn on the pad's top face")
+    t.click("ok")
+    restore_width(t, old)
+    sks = [o for o in body.Group if o.Name.startswith("SketchStroke")]
+    if not t.check(len(sks) == 1, f"the new sketch is inside the active Body ({[o.Name for o in body.Group]})"):
+        return
+    sk = sks[0]
+    sup = sk.AttachmentSupport if hasattr(sk, "AttachmentSupport") else sk.Support
+    t.check([(o.Name, tuple(x)) for o, x in sup] == [(pad.Name, (top,))] and sk.MapMode == "FlatFace",
+            f"attached to {pad.Name}.{top}, FlatFace ({[(o.Name, x) for o, x in sup]}, {sk.MapMode})")
+    t.check(abs(sk.getGlobalPlacement().Base.z - 10) < 1e-7, "the sketch lies on the face (z = 10)")
+    area = shoelace_of_sketch(sk)
+    pocket = body.newObject("PartDesign::Pocket", "Pocket")
+    pocket.Profile = sk
+    pocket.Length = 4
+    doc.recompute()
+    want = 60 * 40 * 10 - 4 * area
+    ok = pocket.isValid() and pocket.Shape.isValid() and abs(pocket.Shape.Volume - want) < 1e-4 * want
+    t.check(ok, f"pocket 4 mm deep: volume {pocket.Shape.Volume:.1f} = 24000 - 4 x {area:.1f}")
+    pad.Length = 15
+    doc.recompute()
+    want = 60 * 40 * 15 - 4 * area
+    t.check(pocket.isValid() and abs(pocket.Shape.Volume - want) < 1e-4 * want and
+            abs(sk.getGlobalPlacement().Base.z - 15) < 1e-7, "pad made 15 mm: the attached sketch and pocket follow")
+    Gui.ActiveDocument.ActiveView.viewIsometric()
+    Gui.SendMsgToActiveView("ViewFit")
+    t.shot("sketch_09_pocket", "a rectangle stroke drawn on the top face of a Pad: attached sketch in the Body, pocketed")
+    Gui.ActiveDocument.ActiveView.viewTop()
+
+
 STEPS = [step_sketch_rectangle_pads, step_sketch_edit_keys_undo_c1, step_sketch_scap_several_strokes_escape,
-         step_sketch_on_face, step_curvature_comb]
+         step_sketch_on_face, step_curvature_comb, step_sketch_joined_strokes, step_sketch_on_pad_face_in_body]
