@@ -12,7 +12,13 @@ polyline, a rigid motion that must not change the segmentation).
 
 from __future__ import annotations
 
+import ast
+import os
+import re
+import shutil
+import tempfile
 import unittest
+import zipfile
 
 import numpy as np
 
@@ -22,7 +28,9 @@ import Part
 from core.bspline import BSplineCurve, CurveError, uniform_knots
 
 from freecad_sketchwb import part_bridge as pb
-from freecad_sketchwb.fc_tests import BREP_RTOL, BinaryBrep, DocumentCase, dist_to_shape
+from freecad_sketchwb.fc_tests import ADDON_ROOT, BREP_RTOL, BinaryBrep, DocumentCase, dist_to_shape
+from freecad_sketchwb.features import base as base_mod
+from freecad_sketchwb.features import info as info_mod
 from freecad_sketchwb.features import remove_knots as rk_mod
 from freecad_sketchwb.features import segment as seg_mod
 from freecad_sketchwb.features import smooth_segment as ss_mod
@@ -412,6 +420,299 @@ class TestRemoveKnotsFeature(DocumentCase):
         self.doc.commitTransaction()
         self.doc.undo()
         self.assertEqual([o.Name for o in self.doc.Objects], ["Stroke"])
+
+
+# ------------------------------------------------------------ user-added split points
+class TestSegmentUserPoints(DocumentCase):
+    def test_added_point_is_an_exact_join(self):
+        src = self.add_curve(zigzag())
+        probe = seg_mod.segment_curve(zigzag())
+        added = 0.4821357  # on the vertical leg, where no corner is proposed
+        acc = sorted([float(x) for x in probe.params] + [added])
+        obj = seg_mod.make_segment((src, "Edge1"), accepted=acc)
+        self.doc.recompute()
+        self.assertTrue(obj.isValid(), obj.getStatusString())
+        self.assertEqual(obj.SegmentCount, 4)
+        E, S = obj.Shape.Edges, src.Shape.Edge1
+        k = acc.index(added)
+        self.assertEqual(E[k].LastParameter, added)  # the cut is at that parameter exactly
+        self.assertEqual(E[k + 1].FirstParameter, added)
+        p = vec(S.valueAt(added))
+        self.assertLess(np.linalg.norm(vec(E[k].valueAt(added)) - p), 1e-12)
+        self.assertLess(np.linalg.norm(vec(E[k + 1].valueAt(added)) - p), 1e-12)
+
+    def test_pick_ray_finds_the_nearest_parameter(self):
+        """The panel's click: a ray through the view mapped to a parameter; OCC's
+        distToShape between the edge and the ray's line gives the same parameter."""
+        src = self.add_curve(zigzag())
+        S = src.Shape.Edge1
+        session = seg_mod.SegmentSession((src, "Edge1"))
+        rng = np.random.default_rng(7)
+        for u0 in (0.12, 0.4821357, 0.83):
+            q = vec(S.valueAt(u0))
+            d = rng.normal(size=3)
+            d[2] = 3.0 + abs(d[2])  # a view from above, not quite along z
+            o = q + np.array([0.01, -0.02, 0.0]) - 40.0 * d  # the ray passes 0.02 mm from the curve
+            u, dist = session.nearest_parameter(o, d)
+            line = Part.makeLine(V(*o), V(*(o + 80.0 * d)))
+            occ_d, _, occ_info = S.distToShape(line)
+            occ_u = next(inf[2] for inf in occ_info if inf[0] == "Edge")
+            self.assertAlmostEqual(dist, occ_d, delta=1e-9)
+            self.assertAlmostEqual(u, occ_u, delta=1e-7)
+            self.assertLess(abs(u - u0), 2e-3)
+
+
+# ---------------------------------------------------------------------- Info
+INFO_HEAD = re.compile(r"degree (\d+), (\d+) poles, (\d+) distinct knots, .*parameter range \[(\S+), (\S+)\]")
+INFO_KNOT = re.compile(r"^\s+(\S+) \((\d+)\)$")
+INFO_POLE = re.compile(r"^\s+(\d+): \(([^)]*)\)")
+INFO_EDGE = re.compile(r"^\s+Edge(\d+) of (\d+):$")
+
+
+def parse_info(text: str) -> dict:
+    """Curve blocks of the Info text by edge number (None: a one-edge object):
+    degree, pole count, range, knots, multiplicities, poles, the block's lines."""
+    out, cur, part, key = {}, None, None, None
+    for line in text.splitlines():
+        m = INFO_EDGE.match(line)
+        if m:
+            key = int(m.group(1))
+            continue
+        m = INFO_HEAD.search(line)
+        if m:
+            cur = out[key] = {"degree": int(m.group(1)), "n": int(m.group(2)),
+                              "range": (float(m.group(4)), float(m.group(5))),
+                              "knots": [], "mults": [], "poles": [], "lines": []}
+            continue
+        if cur is None:
+            continue
+        cur["lines"].append(line)
+        if line.strip().startswith("knots"):
+            part = "knots"
+        elif line.strip().startswith("poles"):
+            part = "poles"
+        elif part == "poles" and INFO_POLE.match(line):
+            cur["poles"].append([float(x) for x in INFO_POLE.match(line).group(2).split(",")])
+        elif part == "knots" and INFO_KNOT.match(line):
+            k, m_ = INFO_KNOT.match(line).groups()
+            cur["knots"].append(float(k))
+            cur["mults"].append(int(m_))
+        else:
+            part = None
+    return out
+
+
+def numbers_after(text: str, label: str) -> list:
+    line = next(ln for ln in text.splitlines() if label in ln)
+    return [float(x) for x in re.findall(r"-?\d+\.?\d*(?:e-?\d+)?", line.split(label, 1)[1])]
+
+
+class TestInfoOnResults(DocumentCase):
+    """Info's text against Part's own data of the edge (6 significant digits printed)."""
+
+    def assert_block_is_edge(self, block: dict, edge) -> None:
+        bs = edge.Curve
+        self.assertEqual((block["degree"], block["n"]), (bs.Degree, bs.NbPoles))
+        np.testing.assert_allclose(block["range"], (edge.FirstParameter, edge.LastParameter), rtol=1e-5, atol=1e-9)
+        np.testing.assert_allclose(block["knots"], bs.getKnots(), rtol=1e-5, atol=1e-9)
+        self.assertEqual(block["mults"], list(bs.getMultiplicities()))
+        want = np.array([vec(p) for p in bs.getPoles()])
+        got = np.array(block["poles"])
+        self.assertEqual(got.shape[0], want.shape[0])
+        if got.shape[1] == 2:
+            self.assertTrue(np.all(want[:, 2] == 0.0))
+            want = want[:, :2]
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-5)
+
+    def segmented(self, extra=(0.4821357,)):
+        src = self.add_curve(zigzag())
+        acc = sorted([float(x) for x in seg_mod.segment_curve(zigzag()).params] + list(extra))
+        seg = seg_mod.make_segment((src, "Edge1"), accepted=acc)
+        self.doc.recompute()
+        return src, seg, acc
+
+    def test_segment_sub_edge(self):
+        src, seg, acc = self.segmented()
+        text = info_mod.describe((seg, "Edge2"), max_rows=1000)
+        self.assertNotIn("recompute it", text)
+        blocks = parse_info(text)
+        self.assertEqual(list(blocks), [2])
+        self.assert_block_is_edge(blocks[2], seg.Shape.Edges[1])
+        np.testing.assert_allclose(blocks[2]["range"], acc[0:2], rtol=1e-5)
+        np.testing.assert_allclose(numbers_after(text, "split parameters (source curve):")[:len(acc)], acc, rtol=1e-5)
+        self.assertIn("deviation from the source: 0 (this edge is the source curve", text)
+        self.assertIn("method multiscale", text)
+
+    def test_segment_whole_object_lists_every_edge(self):
+        _, seg, acc = self.segmented()
+        blocks = parse_info(info_mod.describe(seg, max_rows=1000))
+        self.assertEqual(sorted(blocks), [1, 2, 3, 4])
+        for k, e in enumerate(seg.Shape.Edges, start=1):
+            self.assert_block_is_edge(blocks[k], e)
+
+    def test_any_wire_sub_edge(self):
+        _, seg, _ = self.segmented()
+        wire = self.doc.addObject("Part::Feature", "Wire")
+        wire.Shape = seg.Shape.copy()
+        self.doc.recompute()
+        blocks = parse_info(info_mod.describe((wire, "Edge3"), max_rows=1000))
+        self.assert_block_is_edge(blocks[None], wire.Shape.Edges[2])
+
+    def test_smooth_segment_edges(self):
+        _, seg, _ = self.segmented(extra=())
+        obj = ss_mod.make_smooth_segment((seg, "Edge2"), 2.25, "C1")
+        self.doc.recompute()
+        text = info_mod.describe((obj, "Edge2"), max_rows=1000)
+        blocks = parse_info(text)
+        R, S = obj.Shape.Edges[1], seg.Shape.Edges[1]
+        self.assert_block_is_edge(blocks[2], R)
+        dev = numbers_after(text, "the smoothed segment: deviation")[0]
+        # independent: OCC evaluation of the two edges at equal parameters (same range)
+        self.assertAlmostEqual(R.FirstParameter, S.FirstParameter, places=12)
+        t = np.linspace(R.FirstParameter, R.LastParameter, 4001)
+        occ = max(np.linalg.norm(vec(R.valueAt(float(x))) - vec(S.valueAt(float(x)))) for x in t)
+        self.assertAlmostEqual(dev, occ, delta=2e-3 * occ)
+        self.assertIn("level 2.25 of finest", text)
+        self.assertIn("joins C1", text)
+        text1 = info_mod.describe((obj, "Edge1"), max_rows=1000)
+        self.assertIn("unchanged: deviation 0", text1)
+        self.assert_block_is_edge(parse_info(text1)[1], seg.Shape.Edges[0])  # the neighbour is the source's edge
+
+    def test_remove_knots_properties(self):
+        src = self.add_curve(zigzag())
+        obj = rk_mod.make_remove_knots((src, "Edge1"), tolerance=0.25, method="lsq")
+        self.doc.recompute()
+        text = info_mod.describe(obj, max_rows=1000)
+        self.assert_block_is_edge(parse_info(text)[None], obj.Shape.Edge1)
+        dev = numbers_after(text, "deviation from the source:")[0]
+        a, b = src.Shape.Edge1, obj.Shape.Edge1
+        Pa = np.array([vec(p) for p in a.discretize(Number=400)])
+        Pb = np.array([vec(p) for p in b.discretize(Number=400)])
+        occ = max(dist_to_shape(b, Pa).max(), dist_to_shape(a, Pb).max())
+        self.assertGreaterEqual(dev, occ - 1e-6)  # a certified upper bound, printed to 6 digits
+        self.assertLessEqual(dev, 0.25)
+        self.assertIn(f"method lsq (step used: {obj.UsedMethod})", text)
+        self.assertIn("removal by tolerance 0.25 mm", text)
+        self.assertIn(f"poles 67 -> {b.Curve.NbPoles}", text)
+
+    def test_bad_sub_edge(self):
+        _, seg, _ = self.segmented()
+        with self.assertRaisesRegex(CurveError, "not one of its 4 edges"):
+            info_mod.describe((seg, "Edge9"))
+
+
+# -------------------------------------------------------- knot-removal cache
+class TestRemovalCache(DocumentCase):
+    def test_same_inputs_reuse_other_inputs_compute(self):
+        rk_mod.clear_cache()
+        c = zigzag()
+        runs = rk_mod.CACHE_STATS["runs"]
+        a = rk_mod.run_removal(c, "count", 10, 0.0, "standard", "C0")
+        b = rk_mod.run_removal(BSplineCurve(3, np.array(c.knots), np.array(c.poles)), "count", 10, 0.0, "standard", "C0")
+        self.assertIs(a, b)
+        self.assertEqual(rk_mod.CACHE_STATS["runs"], runs + 1)
+        P = np.array(c.poles)
+        P[5, 1] += 1e-9  # another curve, by one bit of geometry
+        d = rk_mod.run_removal(BSplineCurve(3, c.knots, P), "count", 10, 0.0, "standard", "C0")
+        e = rk_mod.run_removal(c, "count", 11, 0.0, "standard", "C0")
+        self.assertEqual(rk_mod.CACHE_STATS["runs"], runs + 3)
+        self.assertIsNot(d, a)
+        self.assertEqual(e.poles_after, a.poles_after - 1)
+        rk_mod.clear_cache()
+        fresh = rk_mod.run_removal(c, "count", 10, 0.0, "standard", "C0")  # an uncached run: the same curve
+        np.testing.assert_array_equal(fresh.curve.poles, a.curve.poles)
+
+    def test_make_and_recompute_take_the_computed_result(self):
+        rk_mod.clear_cache()
+        src = self.add_curve(zigzag())
+        from freecad_sketchwb.features.sources import resolve_curve
+
+        rk_mod.run_removal(resolve_curve([(src, ("Edge1",))]).curve, "tolerance", 0, 0.2, "lsq", "C0")  # the panel
+        runs = rk_mod.CACHE_STATS["runs"]
+        obj = rk_mod.make_remove_knots((src, "Edge1"), tolerance=0.2, method="lsq")
+        self.doc.recompute()
+        self.assertTrue(obj.isValid(), obj.getStatusString())
+        self.assertEqual(rk_mod.CACHE_STATS["runs"], runs)
+
+
+# ------------------------------------------------- saved before the view-provider change
+FIXTURE = os.path.join(ADDON_ROOT, "tests", "freecad", "data", "workbench_saved_before_vp_change.FCStd")
+
+
+def _class_defined(module: str, cls: str) -> bool:
+    path = os.path.join(ADDON_ROOT, *module.split(".")) + ".py"
+    if not os.path.exists(path):
+        return False
+    tree = ast.parse(open(path).read())
+    return any(isinstance(n, ast.ClassDef) and n.name == cls for n in tree.body)
+
+
+class TestSavedBeforeViewProviderChange(unittest.TestCase):
+    """A document saved in the GUI by version 0.1.0 before ``new_feature`` named
+    view providers itself (``attach_view`` in features/segment.py): Segment
+    (accepted 0.3276, 0.5, 0.6714), Smooth segment (Edge2, level 2.25, C1),
+    Remove knots (count 20, standard) of the zig-zag."""
+
+    def setUp(self):
+        if not os.path.exists(FIXTURE):
+            self.skipTest(f"{FIXTURE} missing")
+        self.tmp = tempfile.mkdtemp(prefix="sketchwb-old-")
+        self.path = os.path.join(self.tmp, "old.FCStd")
+        shutil.copy(FIXTURE, self.path)
+
+    def tearDown(self):
+        for name in list(App.listDocuments()):
+            if App.getDocument(name).FileName == self.path:
+                App.closeDocument(name)
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_view_provider_paths_unchanged(self):
+        gui_xml = zipfile.ZipFile(FIXTURE).read("GuiDocument.xml").decode()
+        saved = {c: m for m, c in re.findall(r'module="(freecad_sketchwb[^"]*)" class="(\w+)"', gui_xml)}
+        for feat in (seg_mod.SegmentFeature, ss_mod.SmoothSegmentFeature, rk_mod.RemoveKnotsFeature):
+            module, _, cls = feat.VIEW_PROVIDER.rpartition(".")
+            self.assertEqual(saved.get(cls), module, f"{feat.__name__}: the document names {saved}")
+            self.assertTrue(_class_defined(module, cls), f"{feat.VIEW_PROVIDER} is defined")
+
+    def test_reopened_and_recomputed_to_the_same_geometry(self):
+        doc = App.openDocument(self.path)
+        names = ("Segment", "SmoothSegment", "RemoveKnots")
+        saved = {n: shape_curves(doc.getObject(n)) for n in names}  # as version 0.1.0 computed them
+        self.assertEqual([len(saved[n]) for n in names], [4, 4, 1])
+        for n, cls in zip(names, (seg_mod.SegmentFeature, ss_mod.SmoothSegmentFeature, rk_mod.RemoveKnotsFeature)):
+            self.assertIsInstance(doc.getObject(n).Proxy, cls)
+            doc.getObject(n).touch()
+        doc.getObject("Zigzag").touch()
+        doc.recompute()
+        for n in names:
+            obj = doc.getObject(n)
+            self.assertTrue(obj.isValid(), f"{n}: {obj.getStatusString()}")
+            assert_same_curves(self, shape_curves(obj), saved[n], exact=False)
+        seg = doc.getObject("Segment")
+        self.assertEqual(list(seg.AcceptedParameters), [0.3276, 0.5, 0.6714])
+        E, S = seg.Shape.Edges, doc.getObject("Zigzag").Shape.Edge1
+        self.assertLess(np.linalg.norm(vec(E[1].valueAt(0.5)) - vec(S.valueAt(0.5))), 1e-12)
+
+
+class TestNewFeatureViewProvider(unittest.TestCase):
+    def test_names(self):
+        self.assertEqual(base_mod.new_feature.__defaults__, (None,))
+        for feat in (seg_mod.SegmentFeature, ss_mod.SmoothSegmentFeature, rk_mod.RemoveKnotsFeature):
+            self.assertTrue(feat.VIEW_PROVIDER.startswith("freecad_sketchwb.gui.view_providers_more."))
+        self.assertFalse(hasattr(seg_mod, "attach_view"))
+
+
+class TestGuiPackageDoc(unittest.TestCase):
+    def test_module_list_is_complete(self):
+        import freecad_sketchwb
+
+        gui = os.path.join(os.path.dirname(freecad_sketchwb.__file__), "gui")
+        doc = ast.get_docstring(ast.parse(open(os.path.join(gui, "__init__.py")).read()))
+        section = doc.split("Modules\n-------\n", 1)[1].split("\n\n", 1)[0]
+        listed = {ln.split()[0] for ln in section.splitlines() if ln and not ln.startswith(" ")}
+        present = {f[:-3] for f in os.listdir(gui) if f.endswith(".py") and f != "__init__.py"}
+        self.assertEqual(present - listed, set(), "modules missing from gui/__init__.py")
+        self.assertEqual(listed - present, set(), "listed modules that do not exist")
 
 
 if __name__ == "__main__":  # pragma: no cover

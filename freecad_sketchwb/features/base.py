@@ -15,7 +15,7 @@ import FreeCAD
 
 from freecad_sketchwb import __version__
 
-__all__ = ["VERSION", "FeatureProxy", "add_property", "set_read_only", "new_feature", "normalise_links", "link_value"]
+__all__ = ["VERSION", "FeatureProxy", "add_property", "set_read_only", "new_feature", "view_provider_class", "normalise_links", "link_value"]
 
 VERSION = __version__
 #: Property group of the inputs and of the computed values.
@@ -83,10 +83,29 @@ def link_value(links: Sequence[tuple[Any, Sequence[str]]]) -> list:
     return [(obj, tuple(subs) if subs else "") for obj, subs in links]
 
 
-def new_feature(doc, name: str, proxy_cls, view_provider: str | None):
+#: Where a bare view-provider class name is looked up (the first view providers live there).
+VIEW_PROVIDER_MODULE = "freecad_sketchwb.gui.view_providers"
+
+
+def view_provider_class(name: str):
+    """The view provider class ``name``: a dotted path
+    (``freecad_sketchwb.gui.view_providers_more.ViewProviderSegment``) or a bare
+    class name in :data:`VIEW_PROVIDER_MODULE`."""
+    import importlib
+
+    module, _, cls = name.rpartition(".")
+    return getattr(importlib.import_module(module or VIEW_PROVIDER_MODULE), cls)
+
+
+def new_feature(doc, name: str, proxy_cls, view_provider: str | None = None):
     """Create a ``Part::FeaturePython`` with ``proxy_cls`` and, with the GUI up,
-    the view provider class named ``view_provider`` in
-    :mod:`freecad_sketchwb.gui.view_providers`."""
+    its view provider.
+
+    ``view_provider`` names the class (see :func:`view_provider_class`);
+    ``None`` takes the proxy class's :attr:`FeatureProxy.VIEW_PROVIDER`.  The
+    module path of that class is what saved documents record, so a view
+    provider may be named from anywhere but must stay where it is.
+    """
     doc = doc or FreeCAD.ActiveDocument
     if doc is None:
         from core.bspline import CurveError
@@ -94,10 +113,9 @@ def new_feature(doc, name: str, proxy_cls, view_provider: str | None):
         raise CurveError("no active document: create or open one first")
     obj = doc.addObject("Part::FeaturePython", name)
     proxy_cls(obj)
-    if FreeCAD.GuiUp and view_provider:
-        from freecad_sketchwb.gui import view_providers
-
-        getattr(view_providers, view_provider)(obj.ViewObject)
+    vp = view_provider or getattr(proxy_cls, "VIEW_PROVIDER", None)
+    if FreeCAD.GuiUp and vp:
+        view_provider_class(vp)(obj.ViewObject)
     return obj
 
 
@@ -106,6 +124,8 @@ class FeatureProxy:
     :meth:`setup_properties` (idempotent) and :meth:`execute`."""
 
     TYPE = "Sketchwb::Feature"
+    #: View provider class (dotted path, or a name in :data:`VIEW_PROVIDER_MODULE`); None: FreeCAD's default.
+    VIEW_PROVIDER: str | None = None
 
     def __init__(self, obj):
         self.Type = self.TYPE

@@ -1,8 +1,15 @@
 """Info: poles, knots, degree and deviation from the source, as text for the report view.
 
-For a sketchwb result (Smooth, Fit) the deviation is the one its last
-recompute measured: Hausdorff distance from the source curve (Smooth), largest
-point-to-curve distance of the fitted points (Fit).  For any other edge it is
+For a sketchwb result the deviation is the one its last recompute measured:
+Hausdorff distance from the source curve (Smooth), largest point-to-curve
+distance of the fitted points (Fit), the certified two-sided distance
+(Remove knots, with its mode, method and the step used), the largest distance
+at equal parameters of the smoothed segment (Smooth segment; its neighbours
+are unchanged).  A result with several edges (Segment, Smooth segment)
+describes the selected edge (every edge when the whole object is selected):
+its own poles and knots, and where it comes from (a Segment edge is the source
+on its parameter range, exactly; the split parameters and the proposal are
+listed).  For any other edge it is
 the deviation of its conversion to a B-spline (0 when exact, see
 :mod:`freecad_sketchwb.part_bridge`).  Nothing in the document changes.
 """
@@ -68,40 +75,112 @@ def format_curve(curve, max_rows: int = MAX_ROWS) -> list[str]:
     return lines
 
 
-def _result_curve(obj):
+def _edge_number(sub: str) -> int | None:
+    return int(sub[4:]) if sub.startswith("Edge") and sub[4:].isdigit() else None
+
+
+def _result_edges(obj, subs: tuple[str, ...]) -> list[tuple[int, Any]]:
+    """``[(index, edge)]``: the selected edges of a result (all without sub-names)."""
+    from core.bspline import CurveError
+
+    edges = list(obj.Shape.Edges) if not obj.Shape.isNull() else []
+    if not edges:
+        raise CurveError(f"{obj.Label} has no edges; recompute it")
+    if not subs:
+        return list(enumerate(edges))
+    out = []
+    for s in subs:
+        k = _edge_number(s)
+        if k is None or not 1 <= k <= len(edges):
+            raise CurveError(f"{obj.Label}.{s} is not one of its {len(edges)} edges")
+        out.append((k - 1, edges[k - 1]))
+    return out
+
+
+def _g(x: float) -> str:
+    return f"{float(x):.6g}"
+
+
+def _settings_lines(obj, kind: str) -> list[str]:
+    """The sketchwb properties that made the result (inputs and what the recompute found)."""
+    if kind == "Sketchwb::Segment":
+        acc = ", ".join(_g(u) for u in obj.AcceptedParameters) or "none"
+        prop = ", ".join(_g(u) for u in obj.ProposedParameters) or "none"
+        thr = "the method's default" if obj.Threshold < 0 else _g(obj.Threshold)
+        return [
+            f"  split parameters (source curve): {acc}; {obj.SegmentCount} segments",
+            f"  proposal: method {obj.Method}, threshold {thr}: {prop}"
+            + ("; followed on every recompute" if obj.FollowProposal else "; the accepted list is the user's"),
+            f"  source: {obj.SourceConversion}",
+        ]
+    if kind == "Sketchwb::SmoothSegment":
+        return [
+            f"  smoothed segment: Edge{obj.SegmentIndex + 1} of {obj.SegmentCount}, level {_g(obj.Level)} of finest "
+            f"{obj.FinestLevel}, joins {obj.Continuity}, {obj.PoleCount} poles",
+            f"  deviation from the original segment: {_g(float(obj.Deviation))} mm (largest distance at equal "
+            f"parameters); its uniform refit deviated {float(obj.RefitDeviation):.3g} mm",
+        ]
+    if kind == "Sketchwb::RemoveKnots":
+        amount = f"count {obj.Count}" if obj.Mode == "count" else f"tolerance {_g(float(obj.Tolerance))} mm"
+        return [
+            f"  removal by {amount}, method {obj.Method} (step used: {obj.UsedMethod}), ends {obj.Continuity}; "
+            f"poles {obj.PolesBefore} -> {obj.PolesAfter}",
+            f"  deviation from the source: {_g(float(obj.MaxDeviation))} mm (MaxDeviation: two-sided, "
+            f"certified upper bound); source {obj.SourceConversion}",
+        ]
+    if kind == "Sketchwb::Smooth":
+        return [
+            f"  deviation from the source: {float(obj.Deviation):.6g} mm (Hausdorff), level {obj.Level:g} "
+            f"of finest {obj.FinestLevel}, continuity {obj.Continuity}; source {obj.SourcePoles} poles, "
+            f"{obj.SourceConversion}, refit deviation {float(obj.RefitDeviation):.3g} mm"
+        ]
+    if kind == "Sketchwb::Fit":
+        return [
+            f"  deviation from the source points: max {float(obj.MaxResidual):.6g} mm, "
+            f"rms {float(obj.RmsResidual):.6g} mm over {obj.PointCount} points, level {obj.FitLevel:g}"
+            + (" (tremor filter on)" if obj.TremorFilter else "")
+        ]
+    return []
+
+
+def _edge_lines(obj, kind: str, k: int, edge) -> list[str]:
+    """What the object knows about its edge ``k``: where it comes from, its deviation."""
+    if kind == "Sketchwb::Segment":
+        return [f"  deviation from the source: 0 (this edge is the source curve on [{_g(edge.FirstParameter)}, "
+                f"{_g(edge.LastParameter)}], cut exactly by knot insertion)"]
+    if kind == "Sketchwb::SmoothSegment":
+        if k == obj.SegmentIndex:
+            return [f"  the smoothed segment: deviation {_g(float(obj.Deviation))} mm from the original "
+                    f"(level {_g(obj.Level)}, joins {obj.Continuity})"]
+        return ["  a neighbour of the smoothed segment, unchanged: deviation 0 from the source chain"]
+    return []
+
+
+def _describe_result(obj, subs: tuple[str, ...], kind: str, max_rows: int) -> list[str]:
     from .. import part_bridge as pb
+    from .base import links_text
 
-    edges = obj.Shape.Edges
-    if len(edges) != 1:
-        from core.bspline import CurveError
-
-        raise CurveError(f"{obj.Label} has {len(edges)} edges; recompute it")
-    return pb.convert_edge(edges[0]).curve
+    source = links_text(obj.Source) if getattr(obj, "Source", None) else "points"
+    picked = _result_edges(obj, subs)
+    n = len(obj.Shape.Edges)
+    lines = [f"sketchwb info: {obj.Label} ({kind.split('::')[1]} of {source})"
+             + (f", {n} edges" if n > 1 else "")]
+    lines += _settings_lines(obj, kind)
+    for k, edge in picked:
+        if n > 1:
+            lines.append(f"  Edge{k + 1} of {n}:")
+        lines += format_curve(pb.convert_edge(edge).curve, max_rows)
+        lines += _edge_lines(obj, kind, k, edge)
+    return lines
 
 
 def _describe_one(obj, subs: tuple[str, ...], max_rows: int) -> list[str]:
-    from .base import links_text
     from .sources import resolve_curve
 
     proxy = getattr(obj, "Proxy", None)
     kind = getattr(proxy, "Type", "") or ""
     if kind.startswith("Sketchwb::") and all(s.startswith("Edge") for s in subs):
-        curve = _result_curve(obj)
-        lines = [f"sketchwb info: {obj.Label} ({kind.split('::')[1]} of {links_text(obj.Source) if obj.Source else 'points'})"]
-        lines += format_curve(curve, max_rows)
-        if kind == "Sketchwb::Smooth":
-            lines.append(
-                f"  deviation from the source: {float(obj.Deviation):.6g} mm (Hausdorff), level {obj.Level:g} "
-                f"of finest {obj.FinestLevel}, continuity {obj.Continuity}; source {obj.SourcePoles} poles, "
-                f"{obj.SourceConversion}, refit deviation {float(obj.RefitDeviation):.3g} mm"
-            )
-        elif kind == "Sketchwb::Fit":
-            lines.append(
-                f"  deviation from the source points: max {float(obj.MaxResidual):.6g} mm, "
-                f"rms {float(obj.RmsResidual):.6g} mm over {obj.PointCount} points, level {obj.FitLevel:g}"
-                + (" (tremor filter on)" if obj.TremorFilter else "")
-            )
-        return lines
+        return _describe_result(obj, subs, kind, max_rows)
     res = resolve_curve([(obj, subs)], what="Info")
     lines = [f"sketchwb info: {res.description}"]
     lines += format_curve(res.curve, max_rows)

@@ -16,6 +16,8 @@ thesis's removal on :math:`C''` with the knots re-placed), ``auto`` (every
 available step, the best one kept).  ``Continuity``: the ends keep their
 points (C0) or also their tangents (C1).  The result's ``MaxDeviation`` is the
 core's certified two-sided distance (never below the true one).
+:func:`run_removal` keeps its last results (keyed by the curve, bit for bit,
+and the settings), so the panel's computation is the one OK commits.
 
 References
 ----------
@@ -24,12 +26,16 @@ L. Chieppa, thesis (2009), 2.6; W. Tiller, CAD 24 (1992) 445-453.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
+from collections import OrderedDict
 from typing import Any
 
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
 
-__all__ = ["make_remove_knots", "RemoveKnotsFeature", "run_removal", "MODES", "METHODS", "CONTINUITIES"]
+__all__ = ["make_remove_knots", "RemoveKnotsFeature", "run_removal", "curve_fingerprint", "clear_cache",
+           "CACHE_STATS", "MODES", "METHODS", "CONTINUITIES"]
 
 MODES = ("count", "tolerance")
 METHODS = ("auto", "standard", "lsq", "optimal")
@@ -45,9 +51,40 @@ def _choice(value: Any, choices: tuple, what: str) -> str:
     raise CurveError(f"{what} must be one of {', '.join(choices)}; got {value!r}")
 
 
+#: Removals kept (the panel's last results, so that OK and the recompute after it reuse them).
+CACHE_SIZE = 8
+#: ``runs``: core computations made; ``hits``: answers taken from the cache.
+CACHE_STATS = {"runs": 0, "hits": 0}
+_CACHE: "OrderedDict[tuple, Any]" = OrderedDict()
+_LOCK = threading.Lock()
+
+
+def curve_fingerprint(curve) -> str:
+    """A digest of the curve's degree, knots, poles and weights (bit for bit)."""
+    import numpy as np
+
+    h = hashlib.sha1()
+    h.update(f"{curve.degree}|{curve.poles.shape}|{curve.weights is not None}".encode())
+    for a in (curve.knots, curve.poles) + ((curve.weights,) if curve.weights is not None else ()):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def clear_cache() -> None:
+    with _LOCK:
+        _CACHE.clear()
+
+
 def run_removal(curve, mode: str, count: int, tolerance: float, method: str, continuity: str):
     """:func:`core.knot_removal.remove_knots` with the feature's settings; the
-    :class:`~core.knot_removal.KnotRemovalResult`."""
+    :class:`~core.knot_removal.KnotRemovalResult`.
+
+    The removal is a function of the curve (bit for bit) and the settings, so
+    the last :data:`CACHE_SIZE` results are kept and returned again for the
+    same inputs: the task panel computes the result once (in its worker
+    thread), and OK, ``make_remove_knots``' check and the recompute after it
+    take that one instead of running the removal twice more.
+    """
     from core.bspline import CurveError
     from core.knot_removal import remove_knots
 
@@ -57,11 +94,28 @@ def run_removal(curve, mode: str, count: int, tolerance: float, method: str, con
     if mode == "count":
         if isinstance(count, bool) or int(count) != count or count < 0:
             raise CurveError(f"count must be an integer >= 0, got {count!r}")
-        return remove_knots(curve, count=int(count), method=method, continuity=continuity)
-    t = float(tolerance)
-    if not (math.isfinite(t) and t > 0):
-        raise CurveError(f"the tolerance must be a distance > 0, got {tolerance!r}")
-    return remove_knots(curve, tol=t, method=method, continuity=continuity)
+        amount = int(count)
+    else:
+        amount = float(tolerance)
+        if not (math.isfinite(amount) and amount > 0):
+            raise CurveError(f"the tolerance must be a distance > 0, got {tolerance!r}")
+    key = (curve_fingerprint(curve), mode, amount, method, continuity)
+    with _LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None:
+            _CACHE.move_to_end(key)
+            CACHE_STATS["hits"] += 1
+            return hit
+    if mode == "count":
+        res = remove_knots(curve, count=amount, method=method, continuity=continuity)
+    else:
+        res = remove_knots(curve, tol=amount, method=method, continuity=continuity)
+    with _LOCK:
+        CACHE_STATS["runs"] += 1
+        _CACHE[key] = res
+        while len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return res
 
 
 def make_remove_knots(source: Any, count: int | None = None, tolerance: float | None = None,
@@ -98,7 +152,7 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
     continuity = _choice(continuity, CONTINUITIES, "continuity")
     run_removal(curve, mode, 0 if count is None else count, 0.0 if tolerance is None else tolerance,
                 method, continuity)  # validates everything before the object exists
-    obj = new_feature(doc, name, RemoveKnotsFeature, None)
+    obj = new_feature(doc, name, RemoveKnotsFeature)
     obj.Source = link_value(links)
     obj.Mode = mode
     if count is not None:
@@ -107,9 +161,6 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
         obj.Tolerance = float(tolerance)
     obj.Method = method
     obj.Continuity = continuity
-    from .segment import attach_view
-
-    attach_view(obj, "ViewProviderRemoveKnots")
     return obj
 
 
@@ -124,6 +175,7 @@ class RemoveKnotsFeature(FeatureProxy):
     """Proxy of a Remove knots object (path kept stable: saved documents name it)."""
 
     TYPE = "Sketchwb::RemoveKnots"
+    VIEW_PROVIDER = "freecad_sketchwb.gui.view_providers_more.ViewProviderRemoveKnots"
 
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,

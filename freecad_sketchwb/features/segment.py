@@ -44,7 +44,7 @@ from typing import Any, Sequence
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
 
 __all__ = ["make_segment", "SegmentFeature", "SegmentSession", "plane_curve", "segment_curve", "split_shape",
-           "attach_view", "METHODS", "PLANE_REL_TOL"]
+           "METHODS", "PLANE_REL_TOL"]
 
 METHODS = ("multiscale", "thesis")
 #: A 3-D curve is plane when its poles leave their best plane by at most this fraction of its size.
@@ -170,32 +170,20 @@ def make_segment(source: Any, accepted: Sequence[float] | None = None, method: s
     seg = segment_curve(curve, m, None if threshold is None else thr)  # validates the threshold too
     follow = accepted is None
     params = seg.params if follow else _check_accepted(curve, accepted)
-    obj = new_feature(doc, name, SegmentFeature, None)
+    obj = new_feature(doc, name, SegmentFeature)
     obj.Source = link_value(links)
     obj.Method = m
     obj.Threshold = thr
     obj.AcceptedParameters = [float(x) for x in params]
     obj.FollowProposal = bool(follow)
-    attach_view(obj, "ViewProviderSegment")
     return obj
-
-
-def attach_view(obj, name: str) -> None:
-    """With the GUI up, give ``obj`` the view provider ``name`` of
-    :mod:`freecad_sketchwb.gui.view_providers_more` (``base.new_feature`` only
-    looks in :mod:`freecad_sketchwb.gui.view_providers`)."""
-    import FreeCAD
-
-    if FreeCAD.GuiUp:
-        from freecad_sketchwb.gui import view_providers_more
-
-        getattr(view_providers_more, name)(obj.ViewObject)
 
 
 class SegmentFeature(FeatureProxy):
     """Proxy of a Segment object (path kept stable: saved documents name it)."""
 
     TYPE = "Sketchwb::Segment"
+    VIEW_PROVIDER = "freecad_sketchwb.gui.view_providers_more.ViewProviderSegment"
 
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
@@ -294,6 +282,40 @@ class SegmentSession:
         P = np.asarray(self.curve.poles, dtype=float)
         _, _, vt = np.linalg.svd(P - P.mean(axis=0))
         return vt[:2]
+
+    def nearest_parameter(self, origin, direction, samples: int = 4097) -> tuple[float, float]:
+        """``(u, d)``: the parameter of the curve point nearest to the line
+        ``origin + s * direction`` (a pick ray through the 3D view) and that distance.
+
+        The distance of :math:`C(u)` to the line is
+        :math:`\\lVert (C(u) - o) - ((C(u) - o) \\cdot \\hat d)\\,\\hat d \\rVert`; its minimum over
+        ``samples`` uniform parameters is refined by a bounded scalar search
+        between the neighbouring samples.
+        """
+        import numpy as np
+        from scipy.optimize import minimize_scalar
+
+        from core.bspline import CurveError
+
+        o = np.asarray(origin, dtype=float).reshape(3)
+        d = np.asarray(direction, dtype=float).reshape(3)
+        norm = float(np.linalg.norm(d))
+        if not (np.all(np.isfinite(o)) and np.isfinite(norm) and norm > 0):
+            raise CurveError("a pick ray needs a finite origin and a non-zero direction")
+        d = d / norm
+
+        def dist(P):
+            Q = P - o
+            return np.linalg.norm(Q - np.outer(Q @ d, d), axis=1)
+
+        a, b = self.curve.domain
+        u = np.linspace(a, b, int(samples))
+        i = int(np.argmin(dist(self.points(u))))
+        lo, hi = u[max(i - 1, 0)], u[min(i + 1, u.size - 1)]
+        best = minimize_scalar(lambda x: float(dist(self.points([x]))[0]), bounds=(lo, hi), method="bounded",
+                               options={"xatol": 1e-12 * max(1.0, b - a)})
+        x = float(best.x)
+        return x, float(dist(self.points([x]))[0])
 
     def display(self, n: int = 1025):
         import numpy as np

@@ -181,13 +181,10 @@ def make_smooth_segment(source: Any, level: float, continuity: str = "C1", doc=N
     segment_chain(links)
     L = _check_level(level)
     cont = _check_continuity(continuity)
-    obj = new_feature(doc, name, SmoothSegmentFeature, None)
+    obj = new_feature(doc, name, SmoothSegmentFeature)
     obj.Source = link_value(links)
     obj.Level = L
     obj.Continuity = cont
-    from .segment import attach_view
-
-    attach_view(obj, "ViewProviderSmoothSegment")
     return obj
 
 
@@ -202,6 +199,7 @@ class SmoothSegmentFeature(FeatureProxy):
     """Proxy of a Smooth segment object (path kept stable: saved documents name it)."""
 
     TYPE = "Sketchwb::SmoothSegment"
+    VIEW_PROVIDER = "freecad_sketchwb.gui.view_providers_more.ViewProviderSmoothSegment"
 
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,

@@ -5,11 +5,28 @@ PySide): numpy, scipy and :mod:`core` are imported when a command runs.
 
 Modules
 -------
-resources       icon paths
-commands        the GUI commands and their registration (``register_commands``)
-panel_base      task panel base: preview life cycle, OK/Cancel, the undo transaction
-smooth_panel    the Smooth task panel (level slider, continuity, live preview)
-fit_panel       the Fit task panel
-preview         the temporary curve in the 3D view (a Coin node, not in the document)
-view_providers  view providers of the sketchwb objects (icons, double-click to edit)
+resources             icon paths (``icons/`` at the addon root)
+commands              Fit, Smooth, Info and the registration of every command (``register_commands``,
+                      ``COMMAND_MODULES``, ``TOOLBAR_ORDER``)
+cmd_segment           the Segment command
+cmd_smooth_segment    the Smooth segment command
+cmd_remove_knots      the Remove knots command
+cmd_sketch_stroke     the Sketch stroke command (freehand strokes into a Sketcher sketch)
+cmd_curvature_comb    the Curvature comb command (comb overlay, curvature plot)
+panel_base            task panel base: preview life cycle, OK/Cancel, the undo transaction
+smooth_panel          the Smooth task panel (level slider, continuity, live preview)
+fit_panel             the Fit task panel (level, tremor filter, live preview)
+segment_panel         the Segment task panel (proposed points, accept/remove/add, live threshold)
+smooth_segment_panel  the Smooth segment task panel (level slider for one segment, C0/C1 joins)
+remove_knots_panel    the Remove knots task panel (count or tolerance, method, worker thread, readout)
+sketch_panel          the Sketch stroke task panel (draw strokes, levels per segment, commit)
+stroke_recorder       pen strokes in the 3D view (Coin event callbacks, projection onto a plane)
+curvature_comb        the curvature comb overlay in the 3D view
+curvature_plot        curvature against arc length (matplotlib, PNG bytes)
+preview               the temporary curve in the 3D view (a Coin node, not in the document)
+view_providers        view providers of the Smooth and Fit objects (icons, double-click to edit)
+view_providers_more   view providers of the Segment, Smooth segment and Remove knots objects
+
+Saved documents name the view provider classes by module path: keep them in
+``view_providers`` / ``view_providers_more``.
 """

@@ -7,14 +7,19 @@ result; the reduced curve is drawn in orange, its knots as markers.
 
 A removal can take from milliseconds to seconds (the optimal method, many
 knots), so it runs in a worker thread and the readout says "computing..."
-meanwhile; while the previous removal took more than :data:`FAST_MS`, new
+meanwhile, with a busy bar and the time elapsed; while the previous removal took more than :data:`FAST_MS`, new
 inputs wait :data:`DEBOUNCE_MS` of quiet (a ``QTimer``) before a run starts,
 and a run for inputs that changed meanwhile is discarded and redone for the
 current ones.  The Coin preview is only touched from the GUI thread.
 
 OK commits ``make_remove_knots(...)`` (edit mode: the object's settings) as
-one undo step, after the pending run (if any) has told whether the settings
-work; Cancel leaves the document untouched.
+one undo step.  The result shown is the one committed:
+:func:`~freecad_sketchwb.features.remove_knots.run_removal` keeps it, so the
+check in ``make_remove_knots`` and the recompute take it instead of computing
+again.  OK pressed while the removal for the current settings still runs does
+not block the GUI: the panel says "finishing..." and commits as soon as the
+result is there (or shows the error and stays open); changing a setting
+meanwhile withdraws that OK.  Cancel leaves the document untouched.
 """
 
 from __future__ import annotations
@@ -25,7 +30,9 @@ from typing import Any, Sequence
 
 from PySide import QtGui
 
-from .panel_base import ERROR_STYLE, PreviewPanel, debounce, links_code, spin_row
+import FreeCAD as App
+
+from .panel_base import PreviewPanel, debounce, links_code, spin_row
 
 __all__ = ["RemoveKnotsTaskPanel", "FAST_MS", "DEBOUNCE_MS", "POLL_MS"]
 
@@ -36,6 +43,7 @@ DEBOUNCE_MS = 150
 #: How often the GUI looks whether the worker is done.
 POLL_MS = 20
 COMPUTING = "computing..."
+FINISHING = "finishing: OK commits the result as soon as it is ready"
 
 
 class RemoveKnotsTaskPanel(PreviewPanel):
@@ -113,6 +121,17 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self.readout.setObjectName("sketchwbRkReadout")
         self.readout.setWordWrap(True)
         self.layout.addWidget(self.readout)
+        self.busy_bar = QtGui.QProgressBar()
+        self.busy_bar.setObjectName("sketchwbRkBusy")
+        self.busy_bar.setRange(0, 0)  # no known end: Qt's busy indicator
+        self.busy_bar.setTextVisible(False)
+        self.busy_bar.setMaximumHeight(10)
+        self.layout.addWidget(self.busy_bar)
+        self.busy_label = QtGui.QLabel("")
+        self.busy_label.setObjectName("sketchwbRkBusyText")
+        self.busy_label.setWordWrap(True)
+        self.layout.addWidget(self.busy_label)
+        self.ok_pending = False
         self.finish_layout()
 
         self.mode_combo.setCurrentIndex(max(0, self.mode_combo.findText(mode)))
@@ -157,6 +176,10 @@ class RemoveKnotsTaskPanel(PreviewPanel):
             return
         self._requested_at = time.perf_counter()
         self.readout.setText(COMPUTING)
+        if self.ok_pending:  # the user changed a setting after OK: that OK no longer stands
+            self.ok_pending = False
+            self.error_label.setText("settings changed while OK waited: press OK again for these")
+        self._update_busy()
         if self._job is not None:
             return  # _check_job starts the next run for the inputs then current
         if self.last_compute_ms > FAST_MS:
@@ -182,10 +205,22 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self._job = self._executor.submit(work)
         self._poll.start()
 
+    def _update_busy(self) -> None:
+        """The busy bar and its text: shown while the current settings' result is not there."""
+        busy = self.busy
+        self.busy_bar.setVisible(busy)
+        if not busy:
+            self.busy_label.setText("")
+            return
+        waited = time.perf_counter() - (self._requested_at or time.perf_counter())
+        what = FINISHING if self.ok_pending else COMPUTING
+        self.busy_label.setText(f"{what} ({waited:.1f} s)")
+
     def _check_job(self) -> None:
         if self.closed or self._job is None:
             return
         if not self._job.done():
+            self._update_busy()
             self._poll.start()
             return
         res, err, ms = self._job.result()
@@ -232,6 +267,13 @@ class RemoveKnotsTaskPanel(PreviewPanel):
             )
         if self._requested_at is not None:
             self.last_update_ms = (time.perf_counter() - self._requested_at) * 1e3
+        self._update_busy()
+        if self.ok_pending:
+            self.ok_pending = False
+            if self.valid:
+                PreviewPanel.accept(self)  # commits (the result is in run_removal's cache) and closes
+            else:
+                App.Console.PrintError(f"sketchwb {self.TITLE}: {self.error_label.text()}\n")
 
     def wait_idle(self, timeout_s: float = 120.0, hurry: bool = True) -> bool:
         """Process events until the readout shows the current inputs (scripts, tests, OK);
@@ -250,9 +292,14 @@ class RemoveKnotsTaskPanel(PreviewPanel):
 
     # ----------------------------------------------------------- commit
     def accept(self) -> bool:
-        if not self.wait_idle():
-            self.error_label.setText("the removal is still running; wait or change the settings")
-            self.error_label.setStyleSheet(ERROR_STYLE)
+        """OK: commit when the result for the current settings is shown; else
+        say "finishing..." and commit once it arrives (the GUI stays live)."""
+        if self.busy:
+            self.ok_pending = True
+            if self._debounce.isActive() and self._job is None:  # no reason to wait for the typing pause now
+                self._debounce.stop()
+                self._start()
+            self._update_busy()
             return False
         return super().accept()
 

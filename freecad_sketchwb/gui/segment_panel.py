@@ -11,6 +11,16 @@ parameter range of them.  Checking and unchecking only redraws the preview:
 filled orange circles at the accepted points, grey crosses at the removed
 ones, and the segments OK would create in two alternating colours.
 
+The user may add split points the proposal lacks: a click on the curve in the
+3D view while the panel is open (a Coin event callback maps the pick ray to
+the nearest curve parameter, :meth:`SegmentSession.nearest_parameter`, when
+the curve passes within :data:`PICK_PIXELS` of the click), or a parameter typed
+into the spin box and "Add" (a click that adds a point leaves nothing
+selected).  Added points are listed as "(added)", drawn as
+blue diamonds, kept through threshold and method changes (a proposed point
+within :data:`MATCH_FRACTION` of one gives way to it) and committed with the
+accepted ones; unchecking one removes it from the split.
+
 OK commits ``make_segment(source, accepted=[...], method, threshold)`` (edit
 mode: the object's Method, Threshold and AcceptedParameters) as one undo
 step; Cancel leaves the document untouched.
@@ -25,7 +35,7 @@ from PySide import QtCore, QtGui
 
 from .panel_base import PreviewPanel, links_code, spin_row
 
-__all__ = ["SegmentTaskPanel", "SegmentPreview", "draw_on_top", "SLIDER_STEPS", "MATCH_FRACTION"]
+__all__ = ["SegmentTaskPanel", "SegmentPreview", "draw_on_top", "SLIDER_STEPS", "MATCH_FRACTION", "PICK_PIXELS"]
 
 #: Threshold slider positions over 0 .. 1.
 SLIDER_STEPS = 1000
@@ -36,6 +46,12 @@ DISPLAY_SAMPLES = 1025
 SEGMENT_COLORS = ((1.0, 0.45, 0.0), (0.0, 0.6, 0.3))
 ACCEPTED_COLOR = (0.85, 0.1, 0.1)
 REMOVED_COLOR = (0.45, 0.45, 0.45)
+ADDED_COLOR = (0.1, 0.3, 0.95)
+#: A click adds a point when the curve passes within this many pixels of it.
+PICK_PIXELS = 8.0
+ADDED_TAG = "  (added)"
+#: A selection this soon after a click that added a point came from that click.
+PICK_UNSELECT_S = 0.5
 #: Ring radius around each marker, as a fraction of the curve's bounding-box diagonal.
 RING_FRACTION = 0.012
 RING_SIDES = 24
@@ -92,7 +108,8 @@ class SegmentPreview:
             self.lines.append((coords, ls))
         self.markers = []
         self.rings = []
-        for color, kind in ((ACCEPTED_COLOR, "CIRCLE_FILLED_9_9"), (REMOVED_COLOR, "CROSS_9_9")):
+        for color, kind in ((ACCEPTED_COLOR, "CIRCLE_FILLED_9_9"), (REMOVED_COLOR, "CROSS_9_9"),
+                            (ADDED_COLOR, "DIAMOND_FILLED_9_9")):
             sep = coin.SoSeparator()
             col = coin.SoBaseColor()
             col.rgb.setValue(*color)
@@ -127,6 +144,10 @@ class SegmentPreview:
         return int(self.markers[1][1].numPoints.getValue())
 
     @property
+    def n_added(self) -> int:
+        return int(self.markers[2][1].numPoints.getValue())
+
+    @property
     def n_segments(self) -> int:
         return self._segments
 
@@ -147,10 +168,14 @@ class SegmentPreview:
             ls.numVertices.setValues(0, len(group), [int(p.shape[0]) for p in group])
             ls.numVertices.setNum(len(group))
 
-    def set_markers(self, accepted, removed) -> None:
+    def set_markers(self, accepted, removed, added=None) -> None:
+        """Filled circles at ``accepted``, crosses at ``removed``, diamonds at ``added`` (user points)."""
+        import numpy as np
+
         from .preview import _set_coordinates
 
-        for (coords, ms), (rcoords, rlines), P in zip(self.markers, self.rings, (accepted, removed)):
+        added = np.zeros((0, 3)) if added is None else added
+        for (coords, ms), (rcoords, rlines), P in zip(self.markers, self.rings, (accepted, removed, added)):
             if P.shape[0]:
                 _set_coordinates(coords, P)
             else:
@@ -181,7 +206,7 @@ class SegmentPreview:
         import numpy as np
 
         self.set_segments([])
-        self.set_markers(np.zeros((0, 3)), np.zeros((0, 3)))
+        self.set_markers(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
 
     def remove(self) -> None:
         if self.scene is not None:
@@ -189,6 +214,19 @@ class SegmentPreview:
             if idx >= 0:
                 self.scene.removeChild(idx)
             self.scene = None
+
+
+class _PickSelectionGuard:
+    """Selection observer: undoes the selection a point-adding click makes."""
+
+    def __init__(self, panel):
+        self.panel = panel
+
+    def addSelection(self, doc, obj, sub, pnt) -> None:
+        if time.perf_counter() - self.panel._picked_at < PICK_UNSELECT_S:
+            import FreeCADGui as Gui
+
+            QtCore.QTimer.singleShot(0, Gui.Selection.clearSelection)
 
 
 class SegmentTaskPanel(PreviewPanel):
@@ -205,8 +243,10 @@ class SegmentTaskPanel(PreviewPanel):
         super().__init__(self.links[0][0].Document, edit_object)
         self.preview.remove()
         self.preview = SegmentPreview(ring_radius=self.session.ring_radius(RING_FRACTION), plane=self.session.basis())
+        self._pick_cb = None
         try:
             self._build(method, threshold, accepted)
+            self._install_pick()
         except BaseException:
             self.abandon()
             raise
@@ -220,7 +260,7 @@ class SegmentTaskPanel(PreviewPanel):
         a, b = s.curve.domain
         self._tol = MATCH_FRACTION * (b - a)
         self.removed: list[float] = []  # parameters the user unchecked
-        self.extra: list[float] = [float(x) for x in (accepted or [])]  # edit mode: filtered against the proposal
+        self.added: list[float] = [float(x) for x in (accepted or [])]  # user points (edit mode: filtered below)
         self._edit_accepted = None if accepted is None else [float(x) for x in accepted]
         self.params: list[float] = []
         self.proposal = None
@@ -254,10 +294,11 @@ class SegmentTaskPanel(PreviewPanel):
         self.threshold_label.setWordWrap(True)
         self.layout.addWidget(self.threshold_label)
 
-        self.layout.addWidget(QtGui.QLabel("Proposed points (uncheck to remove):"))
+        self.layout.addWidget(QtGui.QLabel("Split points (uncheck to remove):"))
         self.list = QtGui.QListWidget()
         self.list.setObjectName("sketchwbSegmentList")
-        self.list.setMinimumHeight(120)
+        self.list.setMinimumHeight(90)
+        self.list.setMaximumHeight(150)
         self.layout.addWidget(self.list)
         row = QtGui.QHBoxLayout()
         self.all_button = QtGui.QPushButton("Accept all")
@@ -267,6 +308,26 @@ class SegmentTaskPanel(PreviewPanel):
         row.addWidget(self.all_button)
         row.addWidget(self.none_button)
         self.layout.addLayout(row)
+
+        a, b = s.curve.domain
+        add_row = QtGui.QHBoxLayout()
+        add_row.addWidget(QtGui.QLabel("Add a point at t ="))
+        self.add_spin = QtGui.QDoubleSpinBox()
+        self.add_spin.setObjectName("sketchwbSegmentAddParam")
+        self.add_spin.setDecimals(6)
+        self.add_spin.setRange(a, b)
+        self.add_spin.setSingleStep((b - a) / 100.0)
+        self.add_spin.setValue(0.5 * (a + b))
+        add_row.addWidget(self.add_spin, 1)
+        self.add_button = QtGui.QPushButton("Add")
+        self.add_button.setObjectName("sketchwbSegmentAdd")
+        self.add_button.setToolTip("Add a split point at this curve parameter")
+        add_row.addWidget(self.add_button)
+        self.layout.addLayout(add_row)
+        self.add_label = QtGui.QLabel("or click on the curve in the 3D view")
+        self.add_label.setObjectName("sketchwbSegmentAddStatus")
+        self.add_label.setWordWrap(True)
+        self.layout.addWidget(self.add_label)
 
         self.result_label = QtGui.QLabel("")
         self.result_label.setWordWrap(True)
@@ -282,6 +343,7 @@ class SegmentTaskPanel(PreviewPanel):
         self.list.itemChanged.connect(self._on_item)
         self.all_button.clicked.connect(lambda: self._check_all(True))
         self.none_button.clicked.connect(lambda: self._check_all(False))
+        self.add_button.clicked.connect(lambda: self.add_point(self.add_spin.value()))
         self.refresh()
 
     # ----------------------------------------------------------- inputs
@@ -373,14 +435,15 @@ class SegmentTaskPanel(PreviewPanel):
         proposed = [float(x) for x in seg.params]
         if self._edit_accepted is not None:  # edit mode, first proposal: the object's list decides
             self.removed = [u for u in proposed if not any(abs(u - v) <= self._tol for v in self._edit_accepted)]
-            self.extra = [v for v in self._edit_accepted if not any(abs(u - v) <= self._tol for u in proposed)]
+            self.added = [v for v in self._edit_accepted if not any(abs(u - v) <= self._tol for u in proposed)]
             self._edit_accepted = None
-        self.params = sorted(proposed + self.extra)
+        proposed = [u for u in proposed if not self._near(u, self.added)]  # a user point takes the place
+        self.params = sorted(proposed + self.added)
         P = self.session.points(self.params)
         self._syncing = True
         self.list.clear()
         for u, p in zip(self.params, P):
-            tag = "  (kept from the object)" if u in self.extra else ""
+            tag = ADDED_TAG if u in self.added else ""
             item = QtGui.QListWidgetItem(f"t = {u:.4f}   ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}){tag}")
             item.setData(QtCore.Qt.UserRole, float(u))
             item.setFlags(item.flags() | QtCore.Qt.ItemIsUserCheckable)
@@ -406,9 +469,120 @@ class SegmentTaskPanel(PreviewPanel):
         n = max(8, DISPLAY_SAMPLES // (len(cuts) - 1))
         pieces = [self.session.points(np.linspace(lo, hi, n)) for lo, hi in zip(cuts[:-1], cuts[1:])]
         self.preview.set_segments(pieces)
-        self.preview.set_markers(self.session.points(acc), self.session.points(rem))
-        self.result_label.setText(f"{len(self.params)} points proposed, {len(acc)} accepted: "
+        mine = [u for u in acc if u in self.added]
+        self.preview.set_markers(self.session.points([u for u in acc if u not in self.added]),
+                                 self.session.points(rem), self.session.points(mine))
+        n_prop = len(self.params) - len(self.added)
+        self.result_label.setText(f"{n_prop} points proposed, {len(self.added)} added, {len(acc)} accepted: "
                                   f"{len(acc) + 1} segments")
+
+    # ----------------------------------------------------------- user points
+    def _near(self, u: float, values) -> bool:
+        return any(abs(u - v) <= self._tol for v in values)
+
+    def add_point(self, u: float) -> bool:
+        """Add a split point at parameter ``u`` (the Add button, a click on the
+        curve); refused with a message on the panel when it is at an end of the
+        curve or next to a point already listed."""
+        a, b = self.session.curve.domain
+        u = float(u)
+        if not (a + self._tol < u < b - self._tol):
+            self.add_label.setText(f"t = {u:.4f} is at an end of the curve ({a:g} .. {b:g}); not added")
+            return False
+        close = [v for v in self.params if abs(u - v) <= self._tol]
+        if close:
+            self.add_label.setText(f"t = {u:.4f} is next to the listed point t = {close[0]:.4f}; not added")
+            return False
+        self.added.append(u)
+        self.removed = [r for r in self.removed if abs(r - u) > self._tol]
+        self.add_label.setText(f"added t = {u:.4f}")
+        self.refresh()
+        return True
+
+    def _view(self):
+        return self.preview.view
+
+    def _install_pick(self) -> None:
+        from pivy import coin
+
+        self._pick_type = coin.SoMouseButtonEvent.getClassTypeId()
+        self._swallow_release = False
+        self._pick_cb = self._on_view_event  # the same bound method object must be given to remove it
+        self._view().addEventCallbackPivy(self._pick_type, self._pick_cb)
+        import FreeCADGui as Gui
+
+        self._picked_at = -1e9
+        self._guard = _PickSelectionGuard(self)
+        Gui.Selection.addObserver(self._guard)
+
+    def _remove_pick(self) -> None:
+        if self._pick_cb is None:
+            return
+        import FreeCADGui as Gui
+
+        Gui.Selection.removeObserver(self._guard)
+        try:
+            self._view().removeEventCallbackPivy(self._pick_type, self._pick_cb)
+        except Exception:  # the view was closed with the document
+            pass
+        self._pick_cb = None
+
+    def _on_view_event(self, cb) -> None:
+        from pivy import coin
+
+        ev = cb.getEvent()
+        if ev.getButton() != coin.SoMouseButtonEvent.BUTTON1:
+            return
+        if ev.getState() == coin.SoButtonEvent.UP:
+            if self._swallow_release:
+                self._swallow_release = False
+                cb.setHandled()
+                self._clear_selection()
+            return
+        if ev.wasShiftDown() or ev.wasCtrlDown() or ev.wasAltDown():
+            return
+        x, y = ev.getPosition().getValue()
+        if self.pick_at(int(x), int(y)) is not None:
+            self._swallow_release = True
+            cb.setHandled()
+            self._clear_selection()
+
+    def _clear_selection(self) -> None:
+        """A click that added a point selects nothing: FreeCAD selects on that click
+        too, after the view's event callbacks, so a selection that follows a pick
+        within :data:`PICK_UNSELECT_S` is undone (by :class:`_PickSelectionGuard`)."""
+        self._picked_at = time.perf_counter()
+
+    def pick_at(self, x: int, y: int) -> float | None:
+        """The click at view pixel ``(x, y)`` (Coin's: origin bottom left): the
+        curve parameter added, or None when the curve is not within
+        :data:`PICK_PIXELS` of it (the click then does what it always does)."""
+        import math
+
+        import FreeCAD as App
+
+        view = self._view()
+        p = view.getPoint(int(x), int(y))  # on the focal plane
+        if view.getCameraType() == "Perspective":
+            c = view.getCameraNode().position.getValue()
+            origin, direction = (c[0], c[1], c[2]), (p.x - c[0], p.y - c[1], p.z - c[2])
+        else:
+            d = view.getViewDirection()
+            origin, direction = (p.x, p.y, p.z), (d.x, d.y, d.z)
+        u, _ = self.session.nearest_parameter(origin, direction)
+        q = self.session.points([u])[0]
+        sx, sy = view.getPointOnScreen(App.Vector(*map(float, q)))
+        if math.hypot(sx - x, sy - y) > PICK_PIXELS:
+            return None
+        return u if self.add_point(u) else None
+
+    def close(self) -> None:
+        self._remove_pick()
+        super().close()
+
+    def abandon(self) -> None:
+        self._remove_pick()
+        super().abandon()
 
     # ----------------------------------------------------------- commit
     def commands(self) -> list[str]:

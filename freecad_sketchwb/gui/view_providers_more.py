@@ -3,7 +3,8 @@
 Same behaviour as :mod:`.view_providers` (icon, line style, double-click opens
 the task panel in edit mode); saved documents name these classes by module
 path (``freecad_sketchwb.gui.view_providers_more.ViewProviderSegment``): keep
-them here.
+them here.  The feature classes name them in their ``VIEW_PROVIDER``
+attribute, which :func:`freecad_sketchwb.features.base.new_feature` reads.
 """
 
 from __future__ import annotations

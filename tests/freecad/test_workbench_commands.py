@@ -9,7 +9,13 @@ import pytest
 pytest.importorskip("FreeCAD", reason="FreeCAD is not importable here; scripts/test.sh runs this inside freecadcmd")
 
 from freecad_sketchwb.fc_tests_workbench import (  # noqa: E402,F401
+    TestGuiPackageDoc,
+    TestInfoOnResults,
+    TestNewFeatureViewProvider,
+    TestRemovalCache,
     TestRemoveKnotsFeature,
+    TestSavedBeforeViewProviderChange,
     TestSegmentFeature,
+    TestSegmentUserPoints,
     TestSmoothSegmentFeature,
 )

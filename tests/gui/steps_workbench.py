@@ -55,6 +55,18 @@ def _panel(t, cls_name):
     return mine[0]
 
 
+def _ok_and_wait(t, panel, timeout_s=120.0):
+    """OK, then the event loop until the panel has closed (a Remove knots OK
+    pressed during a run commits when the run ends)."""
+    t.click("ok")
+    end = time.perf_counter() + timeout_s
+    while not panel.closed and time.perf_counter() < end:
+        QtGui.QApplication.processEvents()
+        time.sleep(0.005)
+    t.process(3)
+    t.check(panel.closed, f"{type(panel).__name__} closed after OK")
+
+
 def _zoom(t, steps):
     """Fit the view, then zoom in ``steps`` times about its centre (the middle of the zig-zag)."""
     Gui.SendMsgToActiveView("ViewFit")
@@ -384,7 +396,7 @@ def step_wb_remove_knots(t):
     m2 = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
     m2.setCurrentIndex(m2.findText("lsq"))
     t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").setValue(0.25)
-    t.click("ok")  # waits for the pending run
+    _ok_and_wait(t, _panel(t, "RemoveKnotsTaskPanel"))  # OK while the run is pending: it commits when done
     rk = doc.getObject("RemoveKnots")
     t.check(rk is not None and rk.isValid(), "Remove knots object created and valid")
     t.check((rk.Mode, float(rk.Tolerance), rk.Method) == ("tolerance", 0.25, "lsq"), "settings stored")
@@ -433,7 +445,7 @@ def step_wb_edit(t):
     mode = t.widget(QtGui.QComboBox, "sketchwbRkMode")
     mode.setCurrentIndex(mode.findText("count"))
     t.widget(QtGui.QSpinBox, "sketchwbRkCount").setValue(7)
-    t.click("ok")
+    _ok_and_wait(t, _panel(t, "RemoveKnotsTaskPanel"))
     after = t.doc_state(doc)
     t.check((rk.Mode, rk.Count, rk.PolesAfter) == ("count", 7, 60) and rk.isValid(),
             f"edit + OK: Mode {rk.Mode}, Count {rk.Count}, {rk.PolesAfter} poles")
@@ -469,9 +481,207 @@ def step_wb_save_reopen(t):
     t.process(3)
 
 
+def _viewport():
+    """The 3D view's viewport widget (where Qt delivers the mouse events Coin sees)."""
+    view = Gui.ActiveDocument.ActiveView
+    gv = view.graphicsView() if hasattr(view, "graphicsView") else None
+    if gv is None:
+        gv = next(w for w in Gui.getMainWindow().findChildren(QtGui.QGraphicsView) if w.isVisible())
+    return gv.viewport()
+
+
+def _click_view(x, y):
+    """A left click at Coin pixel (x, y) (origin bottom left), as Qt mouse events on the viewport."""
+    vp = _viewport()
+    r = vp.devicePixelRatioF()  # Coin counts device pixels, Qt logical ones (not 1 under every X setup)
+    pos = QtCore.QPointF(x / r, (vp.height() * r - 1 - y) / r)
+    L, N = QtCore.Qt.LeftButton, QtCore.Qt.NoButton
+    for kind, button, buttons in ((QtCore.QEvent.MouseMove, N, N), (QtCore.QEvent.MouseButtonPress, L, L),
+                                  (QtCore.QEvent.MouseButtonRelease, L, N)):
+        ev = QtGui.QMouseEvent(kind, pos, QtCore.QPointF(vp.mapTo(vp.window(), pos.toPoint())),
+                               QtCore.QPointF(vp.mapToGlobal(pos.toPoint())), button, buttons, QtCore.Qt.NoModifier)
+        QtGui.QApplication.sendEvent(vp, ev)  # all three positions given: Qt would take the cursor's for the global one
+    QtGui.QApplication.processEvents()
+
+
+def _list_params(lst):
+    return [(float(lst.item(i).data(QtCore.Qt.UserRole)), lst.item(i).text(), lst.item(i).checkState())
+            for i in range(lst.count())]
+
+
+def step_wb_segment_add(t):
+    """Add split points: a click on the curve in the 3D view, and the spin box + Add."""
+    from freecad_sketchwb.gui.segment_panel import PICK_PIXELS
+
+    doc, stroke = CTX["doc"], CTX["stroke"]
+    before = t.doc_state(doc)
+    S = stroke.Shape.Edge1
+    t.select(stroke, "Edge1")
+    t.run_command("Sketchwb_Segment")
+    Gui.Selection.clearSelection()
+    panel = _panel(t, "SegmentTaskPanel")
+    slider, spin, lst, method = _segment_widgets(t)
+    view = Gui.ActiveDocument.ActiveView
+    u0 = 0.5  # the middle of the vertical leg: no corner proposed there
+    x, y = view.getPointOnScreen(S.valueAt(u0))
+    n0 = lst.count()
+    t0 = time.perf_counter()
+    _click_view(x, y)
+    click_ms = (time.perf_counter() - t0) * 1e3
+    rows = _list_params(lst)
+    added = [u for u, text, _ in rows if text.endswith("(added)")]
+    rows = _list_params(lst)
+    added = [u for u, text, _ in rows if text.endswith("(added)")]
+    t.check(lst.count() == n0 + 1 and len(added) == 1, f"a click on the curve adds one point: {rows}")
+    ua = added[0] if added else float("nan")
+    # the added point is the curve point under the click: OCC's point at ua projects onto the click pixel
+    sx, sy = view.getPointOnScreen(S.valueAt(ua)) if added else (1e9, 1e9)
+    t.check(math.hypot(sx - x, sy - y) < 1.5 and abs(ua - u0) < 3e-3,
+            f"added t = {ua:.5f} (clicked at t = {u0}): its point is {math.hypot(sx - x, sy - y):.2f} px from the click")
+    t.process(5)
+    sel = [(o.ObjectName, o.SubElementNames) for o in Gui.Selection.getSelectionEx()]
+    t.check(not sel, f"the click added a point and selected nothing ({sel})")
+    t.check(panel.preview.n_added == 1 and panel.preview.n_segments == 4, "a blue diamond at the added point, 4 segments")
+    t.say(f"measured: Segment panel, click on the curve to point added (pick ray, nearest parameter, redraw): "
+          f"{click_ms:.0f} ms")
+    _click_view(x + 40 * PICK_PIXELS, y + 40 * PICK_PIXELS)  # far from the curve: an ordinary click
+    t.check(lst.count() == n0 + 1, "a click away from the curve adds nothing")
+    # the spin box + Add
+    add_spin = t.widget(QtGui.QDoubleSpinBox, "sketchwbSegmentAddParam")
+    add_spin.setValue(0.85)
+    t.widget(QtGui.QPushButton, "sketchwbSegmentAdd").click()
+    t.process(2)
+    added = [u for u, text, _ in _list_params(lst) if text.endswith("(added)")]
+    t.check(added == sorted([ua, 0.85]), f"Add button adds t = 0.85: {added}")
+    t.widget(QtGui.QPushButton, "sketchwbSegmentAdd").click()
+    status = t.widget(QtGui.QLabel, "sketchwbSegmentAddStatus").text()
+    t.check("not added" in status and lst.count() == n0 + 2, f"the same point twice is refused: {status!r}")
+    _zoom(t, 0)
+    t.shot("wb_09_segment_added", "Segment panel: a point added by a click on the vertical leg and t = 0.85 by the "
+           "spin box (blue diamonds, '(added)' in the list)")
+    # threshold changes keep the added points
+    for v in (60, 500, 222):
+        slider.setValue(v)
+        added_now = [u for u, text, c in _list_params(lst) if text.endswith("(added)") and c == QtCore.Qt.Checked]
+        t.check(added_now == sorted([ua, 0.85]), f"threshold {v / 1000}: added points kept ({added_now})")
+    want = sorted(panel.accepted)
+    t.check(ua in want and 0.85 in want and len(want) == 4, f"accepted: 2 corners + 2 added {want}")
+    t.click("ok")
+    seg = doc.getObject("Segment")
+    t.check(seg is not None and seg.isValid() and list(seg.AcceptedParameters) == want,
+            f"AcceptedParameters hold the added points: {list(seg.AcceptedParameters) if seg else None}")
+    if seg is not None:
+        E = seg.Shape.Edges
+        k = want.index(ua)
+        ok = E[k].LastParameter == ua and E[k + 1].FirstParameter == ua
+        ok &= _dist(E[k].valueAt(ua), S.valueAt(ua)) < 1e-12 and _dist(E[k + 1].valueAt(ua), S.valueAt(ua)) < 1e-12
+        t.check(len(E) == 5 and ok, "the segments meet at the clicked parameter exactly (OCC valueAt)")
+    doc.undo()
+    t.process(3)
+    t.check(t.doc_state(doc)[0] == before[0], "undo removes it again")
+
+
+def step_wb_remove_knots_slow(t):
+    """A removal of seconds (method auto): busy bar, OK while it runs says 'finishing' and
+    commits when ready; OK on a shown result computes nothing again."""
+    from freecad_sketchwb.features import remove_knots as rk_mod
+
+    doc, stroke = CTX["doc"], CTX["stroke"]
+    for case in ("ok-while-computing", "ok-after-result"):
+        before = t.doc_state(doc)
+        rk_mod.clear_cache()
+        t.select(stroke, "Edge1")
+        t.run_command("Sketchwb_RemoveKnots")
+        Gui.Selection.clearSelection()
+        panel = _panel(t, "RemoveKnotsTaskPanel")
+        panel.wait_idle()
+        busy = t.widget(QtGui.QProgressBar, "sketchwbRkBusy")
+        busy_text = t.widget(QtGui.QLabel, "sketchwbRkBusyText")
+        t.check(not busy.isVisible(), f"{case}: no busy bar while the result is shown")
+        m = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
+        m.setCurrentIndex(m.findText("auto"))
+        t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").setValue(0.1)
+        runs0 = rk_mod.CACHE_STATS["runs"]
+        t0 = time.perf_counter()
+        t.wait(300)
+        t.check(busy.isVisible() and busy_text.text().startswith("computing..."),
+                f"{case}: busy bar and {busy_text.text()!r} while auto runs")
+        if case == "ok-while-computing":
+            t.shot("wb_10_remove_knots_busy", "Remove knots panel: method auto, 0.1 mm, computing (busy bar, time)")
+            t.click("ok")
+            t.check(panel.ok_pending and not panel.closed and busy_text.text().startswith("finishing"),
+                    f"OK during the run: panel stays, says {busy_text.text()!r}")
+            t.shot("wb_11_remove_knots_finishing", "Remove knots panel after OK during the run: 'finishing'")
+            gaps, last = [], time.perf_counter()
+            while not panel.closed and time.perf_counter() - t0 < 120:
+                QtGui.QApplication.processEvents()
+                now = time.perf_counter()
+                gaps.append(now - last)
+                last = now
+                time.sleep(0.005)
+            done_ms = (time.perf_counter() - t0) * 1e3
+            t.check(panel.closed, "the panel closed itself when the result came")
+            t.say(f"measured: Remove knots OK during an auto run (67 poles, 0.1 mm): core {panel.last_compute_ms:.0f} ms, "
+                  f"settings change to object created {done_ms:.0f} ms; longest GUI event-loop gap while waiting "
+                  f"{max(gaps) * 1e3:.0f} ms")
+        else:
+            t.check(panel.wait_idle(hurry=False), "auto removal finished")
+            core_ms = panel.last_compute_ms
+            t1 = time.perf_counter()
+            t.click("ok")
+            ok_ms = (time.perf_counter() - t1) * 1e3
+            t.check(panel.closed, "OK on a shown result closes at once")
+            t.say(f"measured: Remove knots OK with the result shown (auto, 0.1 mm): {ok_ms:.0f} ms from click to "
+                  f"object created (the core run it reused took {core_ms:.0f} ms)")
+        rk = [o for o in doc.Objects if o.Name.startswith("RemoveKnots") and o.Name not in before[0]]
+        t.check(len(rk) == 1 and rk[0].isValid() and rk[0].Method == "auto" and float(rk[0].Tolerance) == 0.1,
+                f"{case}: one new Remove knots object, auto, 0.1 mm")
+        t.check(rk_mod.CACHE_STATS["runs"] - runs0 == 1,
+                f"{case}: one core computation in all (the panel's), {rk_mod.CACHE_STATS['runs'] - runs0} made")
+        if rk:
+            t.check(rk[0].PolesAfter == rk[0].Shape.Edge1.Curve.NbPoles < 67 and float(rk[0].MaxDeviation) <= 0.1,
+                    f"{case}: {rk[0].PolesAfter} poles within {float(rk[0].MaxDeviation):.4f} mm")
+        after = t.doc_state(doc)
+        t.check(after[2] == before[2] + 1, f"{case}: one undo step")
+        doc.undo()
+        t.process(3)
+
+
+def step_wb_old_document(t):
+    """A document saved in the GUI before new_feature named the view providers itself."""
+    import os
+    import shutil
+    import tempfile
+
+    from freecad_sketchwb.fc_tests import ADDON_ROOT
+
+    src = os.path.join(ADDON_ROOT, "tests", "freecad", "data", "workbench_saved_before_vp_change.FCStd")
+    path = os.path.join(tempfile.mkdtemp(prefix="sketchwb-old-"), "old.FCStd")
+    shutil.copy(src, path)
+    doc = App.openDocument(path)
+    t.process(5)
+    names = ("Segment", "SmoothSegment", "RemoveKnots")
+    saved = {n: [tuple(map(tuple, e.Curve.getPoles())) for e in doc.getObject(n).Shape.Edges] for n in names}
+    for n in names:
+        vp = doc.getObject(n).ViewObject.Proxy
+        t.check(type(vp).__module__ == "freecad_sketchwb.gui.view_providers_more" and
+                type(vp).__name__ == f"ViewProvider{n}", f"old document: {n} has its view provider ({type(vp).__name__})")
+        doc.getObject(n).touch()
+    doc.recompute()
+    for n in names:
+        got = [tuple(map(tuple, e.Curve.getPoles())) for e in doc.getObject(n).Shape.Edges]
+        same = len(got) == len(saved[n]) and all(abs(x - y) < 1e-9 for a, b in zip(got, saved[n])
+                                                 for p, q in zip(a, b) for x, y in zip(p, q))
+        t.check(same, f"old document: {n} recomputes to the geometry saved with it")
+    App.closeDocument(doc.Name)
+    t.process(3)
+
+
 def step_wb_icons_sheet(t):
     _icons_sheet(t)
 
 
-STEPS = [step_wb_scene, step_wb_icons_sheet, step_wb_wrong_selection, step_wb_segment_live, step_wb_segment_ok,
-         step_wb_smooth_segment, step_wb_remove_knots, step_wb_edit, step_wb_save_reopen]
+STEPS = [step_wb_scene, step_wb_icons_sheet, step_wb_wrong_selection, step_wb_segment_live, step_wb_segment_add,
+         step_wb_segment_ok, step_wb_smooth_segment, step_wb_remove_knots, step_wb_remove_knots_slow, step_wb_edit,
+         step_wb_save_reopen, step_wb_old_document]
+
