@@ -104,6 +104,8 @@ __all__ = [
 OPTIMAL_MODULE = "core.optimal_knots"
 #: Candidates (ranked by Tiller's bound) tried per greedy step.
 CANDIDATES_PER_STEP = 4
+#: Candidates per step for the costly optimal step (alone, or as the fallback).
+OPTIMAL_CANDIDATES = 2
 #: The in-loop check accepts a step below ``tol * (1 - SAFETY)``: it samples,
 #: and the final measurement must not exceed ``tol``.
 SAFETY = 0.02
@@ -116,6 +118,8 @@ MINIMAX_ITERATIONS = 60
 MINIMAX_SAMPLES = 12
 #: The minimax refit stops once its best maximum is within this factor of Lawson's lower bound.
 MINIMAX_RTOL = 0.01
+#: Up to this many poles the minimax refit works with dense matrices.
+MINIMAX_DENSE = 400
 _CONTINUITY = {"C0": 0, "C1": 1}
 
 
@@ -247,6 +251,9 @@ class _Fitter:
         x = np.concatenate([(br[:-1, None] + np.diff(br)[:, None] * s[None, :]).ravel(), br[-1:]])
         Y = self.C(x)
         A = BSpline.design_matrix(np.array(x), t, p).tocsc()
+        dense = n <= MINIMAX_DENSE  # small systems: dense products beat sparse overheads
+        if dense:
+            A = A.toarray()
         idx_f = np.r_[0 : r + 1, n - r - 1 : n]
         free = np.ones(n, bool)
         free[idx_f] = False
@@ -259,10 +266,12 @@ class _Fitter:
         w = np.full(x.size, 1.0 / x.size)
         best, best_P = np.inf, None
         for _ in range(max(1, int(iterations))):
-            G = (Af.T @ Af.multiply(w[:, None])).tocsc()
             B = np.asarray(Af.T @ (w[:, None] * rhs))
             try:
-                Pf = np.linalg.solve(G.toarray(), B) if G.shape[0] <= 400 else spsolve(G, B).reshape(B.shape)
+                if dense:
+                    Pf = np.linalg.solve(Af.T @ (w[:, None] * Af), B)
+                else:
+                    Pf = spsolve((Af.T @ Af.multiply(w[:, None])).tocsc(), B).reshape(B.shape)
             except np.linalg.LinAlgError:
                 break
             if not np.all(np.isfinite(Pf)):
@@ -518,19 +527,33 @@ def _optimal_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurv
         cands.append(res.integrated)
     t = np.array(current.knots)
     kept = np.delete(t, int(np.searchsorted(t, u, side="right") - 1))
-    for knots in (res.knots, kept):
-        for make in (ctx.fitter.fit, ctx.fitter.minimax):
-            try:
-                out = make(knots)
-            except (ValueError, np.linalg.LinAlgError):
-                out = None
-            if out is not None and np.all(np.isfinite(out.poles)):
-                cands.append(out)
-    if not cands:
-        return None
     chk = ctx.checker or _Checker(ctx.original)
-    errs = [min(chk.parametric(c), chk.geometric(c)) for c in cands]
-    return cands[int(np.argmin(errs))]
+
+    def closeness(c: BSplineCurve) -> float:
+        return min(chk.parametric(c), chk.geometric(c))
+
+    # the L2 fits on both knot vectors; the minimax polish on the better one only
+    fits = []
+    for knots in (res.knots, kept):
+        try:
+            out = ctx.fitter.fit(knots)
+        except (ValueError, np.linalg.LinAlgError):
+            out = None
+        if out is not None and np.all(np.isfinite(out.poles)):
+            fits.append((closeness(out), out))
+    if fits:
+        e_fit, best_fit = min(fits, key=lambda f: f[0])
+        try:
+            mm = ctx.fitter.minimax(best_fit.knots)
+        except (ValueError, np.linalg.LinAlgError):
+            mm = None
+        fits.append((e_fit, best_fit))
+        if mm is not None and np.all(np.isfinite(mm.poles)):
+            fits.append((closeness(mm), mm))
+    fits += [(closeness(c), c) for c in cands]
+    if not fits:
+        return None
+    return min(fits, key=lambda f: f[0])[1]
 
 
 #: The removal steps by name.  ``"optimal"`` calls
@@ -739,7 +762,10 @@ def remove_knots(
         Move the knots (:func:`move_knots`) when no more can be removed, then
         go on (only with the least-squares method).
     candidates : int
-        Knots tried per step, best Tiller bound first.
+        Knots tried per step, best Tiller bound first (at most
+        :data:`OPTIMAL_CANDIDATES` for the costly optimal step: with
+        ``method="optimal"`` a step costs a nonlinear knot placement on ``C''``,
+        so long curves take seconds; ``auto`` is the fast default).
 
     Returns
     -------
@@ -770,9 +796,10 @@ def remove_knots(
 
 def _remove_count(curve, count, methods, ctx, checker, candidates) -> KnotRemovalResult:
     current, steps, last = curve, [], "none"
+    per_step = max(candidates, 1) if methods != ["optimal"] else min(max(candidates, 1), OPTIMAL_CANDIDATES)
     for _ in range(count):
         best = None
-        for u in _candidates(current, max(candidates, 1)):
+        for u in _candidates(current, per_step):
             res = _best_step(ctx, methods, current, u, checker, None)
             if res is not None and (best is None or res[0] < best[0]):
                 best = res + (u,)
@@ -803,14 +830,15 @@ def _remove_tol(curve, tol, methods, ctx, checker, candidates, move) -> KnotRemo
     # with other methods at hand it is tried only where they all fail.
     main = [m for m in methods if m != "optimal"] or methods
     fallback = [m for m in methods if m not in main]
+    per_step = max(candidates, 1) if main != ["optimal"] else min(max(candidates, 1), OPTIMAL_CANDIDATES)
     while True:
         best = None
-        for u in _candidates(current, max(candidates, 1)):
+        for u in _candidates(current, per_step):
             res = _best_step(ctx, main, current, u, checker, limit)
             if res is not None and res[0] <= limit and (best is None or res[0] < best[0]):
                 best = res + (u,)
         if best is None and fallback:
-            for u in _candidates(current, 2):
+            for u in _candidates(current, OPTIMAL_CANDIDATES):
                 res = _best_step(ctx, fallback, current, u, checker, limit)
                 if res is not None and res[0] <= limit and (best is None or res[0] < best[0]):
                     best = res + (u,)
