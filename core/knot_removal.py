@@ -600,11 +600,13 @@ def parse_method(method: str, curve: BSplineCurve) -> list[str]:
 class _Checker:
     """Fast in-loop deviation of a candidate from the original (module doc).
 
-    The parametric distance at dense samples; when that is above the limit,
-    the two-sided geometric distance of the same samples, each projected by
-    two Newton steps from its own parameter (:func:`local_distances`, every
-    value an attained distance).  Both are estimates from samples: the final
-    result is measured by :func:`core.curve_distance.curve_deviation`.
+    The parametric distance at dense samples; when that is above the limit
+    (or with no limit, when ranking), the two-sided geometric distance of the
+    same samples, each projected by two Newton steps from its own parameter
+    and from the nearest of denser samples of the other curve
+    (:func:`local_distances`, every value an attained distance).  Both are
+    estimates from samples: the final result is measured by
+    :func:`core.curve_distance.curve_deviation`.
     """
 
     def __init__(self, original: BSplineCurve):
@@ -615,21 +617,41 @@ class _Checker:
         self.u = np.concatenate([(br[:-1, None] + np.diff(br)[:, None] * s[None, :]).ravel(), br[-1:]])
         self.X = original(self.u)
         self.ev = None if original.is_rational else _Poly(original)
+        s2 = np.linspace(0.0, 1.0, 4 * per + 1)[:-1]
+        self.u_dense = np.concatenate([(br[:-1, None] + np.diff(br)[:, None] * s2[None, :]).ravel(), br[-1:]])
+        self._tree = None
 
     def parametric(self, d: BSplineCurve) -> float:
         return float(np.max(np.linalg.norm(d(self.u) - self.X, axis=1)))
 
     def geometric(self, d: BSplineCurve) -> float:
-        """Two-sided distance estimated from the samples' local foot points."""
+        """Two-sided distance estimated from the samples' local foot points.
+
+        Newton steps start both from the sample's own parameter and from the
+        nearest of dense samples of the other curve (a k-d tree), and the
+        smaller distance is kept: each is attained, so neither is below the
+        true one, and the second start finds the foot point where the
+        parametrisation has shifted (an L2 fit's often has).
+        """
+        from scipy.spatial import cKDTree
+
+        if self._tree is None:
+            self._tree = cKDTree(self.C(self.u_dense))
         ed = None if d.is_rational else _Poly(d)
-        d1 = local_distances(self.X, d, self.u, evaluator=ed)
+        _, near = cKDTree(d(self.u_dense)).query(self.X)
+        d1 = np.minimum(local_distances(self.X, d, self.u, evaluator=ed),
+                        local_distances(self.X, d, self.u_dense[near], evaluator=ed))
         Y = d(self.u)
-        d2 = local_distances(Y, self.C, self.u, evaluator=self.ev)
+        _, near = self._tree.query(Y)
+        d2 = np.minimum(local_distances(Y, self.C, self.u, evaluator=self.ev),
+                        local_distances(Y, self.C, self.u_dense[near], evaluator=self.ev))
         return float(max(d1.max(), d2.max()))
 
     def deviation(self, d: BSplineCurve, tol: float | None) -> float:
+        """With ``tol``: the parametric distance where it is within ``tol``, else
+        the smaller of it and the geometric one; without: the smaller of the two."""
         par = self.parametric(d)
-        if tol is None or par <= tol:
+        if tol is not None and par <= tol:
             return par
         return min(par, self.geometric(d))
 

@@ -42,7 +42,9 @@ def test_tolerance_run_writes_a_curve_within_tolerance(tmp_path, capsys):
     assert r.domain == c.domain
     assert s["max_deviation"] <= 0.05
     brute = brute_hausdorff(c, r)
-    assert brute - 2e-4 <= s["max_deviation"] <= brute + 1e-9
+    # brute is at most ~1e-4 above the truth (nearest fine sample), and below it by
+    # what its 4001 samples miss at the peak (about f'' h^2 / 8, h = 2.6e-3: ~1e-6)
+    assert brute - 2e-4 <= s["max_deviation"] <= brute + 1e-6
     assert s["method"] in ("standard", "lsq", "optimal", "lsq+moved", "standard+moved", "optimal+moved")
 
 
