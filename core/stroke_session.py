@@ -63,7 +63,7 @@ from .bspline import BSplineCurve, CurveError, uniform_knots
 from .multires import Multiresolution, constrain_ends
 from .segmentation import Segmentation, segment_stroke
 from .smoothing import to_uniform_level
-from .splitting import split_curve
+from .splitting import _join_conditions, split_curve
 
 __all__ = [
     "StrokeModel",
@@ -241,24 +241,6 @@ class StrokeModel:
         return StrokeState(self.proposed, levels, (DEFAULT_CONTINUITY,) * len(fin), None)
 
     # -------------------------------------------------------- smoothing
-    def _conditions(self, segs: list[BSplineCurve], i: int, r: int) -> tuple[np.ndarray, np.ndarray]:
-        """End derivatives 0..r of segment ``i`` taken from its unsmoothed
-        neighbours (itself at the stroke's ends), scaled to its range as [0, 1]."""
-        seg = segs[i]
-        a, b = seg.domain
-        if i > 0:
-            nb = segs[i - 1]
-            left = [nb.poles[-1]] + [nb(nb.domain[1], d) for d in range(1, r + 1)]
-        else:
-            left = [seg.poles[0]] + [seg(a, d) for d in range(1, r + 1)]
-        if i + 1 < len(segs):
-            nb = segs[i + 1]
-            right = [nb.poles[0]] + [nb(nb.domain[0], d) for d in range(1, r + 1)]
-        else:
-            right = [seg.poles[-1]] + [seg(b, d) for d in range(1, r + 1)]
-        scale = (b - a) ** np.arange(r + 1)[:, None]
-        return scale * np.array(left, dtype=float), scale * np.array(right, dtype=float)
-
     def smoothed_segment(self, params: Sequence[float], i: int, level: float, continuity: str) -> BSplineCurve:
         """Segment ``i`` at the real ``level`` with ``continuity`` (module doc)."""
         key = (tuple(params), int(i), float(level), str(continuity))
@@ -274,7 +256,7 @@ class StrokeModel:
             raise CurveError(f"level must be in [0, {piece.finest}] for segment {i + 1}, got {level!r}")
         r = CONTINUITIES.index(continuity)
         segs = [p.segment for p in pieces]
-        left, right = self._conditions(segs, i, r)
+        left, right = _join_conditions(segs, i, r)  # from the unsmoothed neighbours
         j = math.floor(L)
         t = L - j
         cj = piece.level_poles(j, r, left, right)

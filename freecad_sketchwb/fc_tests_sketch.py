@@ -26,15 +26,19 @@ from freecad_sketchwb import sketcher_out as so
 from freecad_sketchwb.fc_tests import DocumentCase
 
 V = App.Vector
-STROKES = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                       "shared", "data", "strokes", "dollar1-s02-s05.jsonl")
+#: The real strokes: $SKETCHWB_SHARED_DATA, or ../shared/data beside the checkout (the
+#: real path: under ``freecadcmd -t`` this module is reached through a Mod/ link).
+STROKES = os.path.join(
+    os.environ.get("SKETCHWB_SHARED_DATA")
+    or os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__)))), "shared", "data"),
+    "strokes", "dollar1-s02-s05.jsonl")
 
 
 def _rectangle_session(c1: bool = False) -> SketchSession:
     from core.points_io import read_strokes
 
     if not os.path.isfile(STROKES):
-        raise unittest.SkipTest("real strokes not found (../shared/data/strokes)")
+        raise unittest.SkipTest(f"real strokes not found ({STROKES}; set SKETCHWB_SHARED_DATA)")
     s = next(x for x in read_strokes(STROKES) if x.meta["class"] == "rectangle")
     sess = SketchSession()
     # y down on the screen: flip to a right-handed plane
@@ -178,7 +182,7 @@ def _rect_xy():
     from core.points_io import read_strokes
 
     if not os.path.isfile(STROKES):
-        raise unittest.SkipTest("real strokes not found (../shared/data/strokes)")
+        raise unittest.SkipTest(f"real strokes not found ({STROKES}; set SKETCHWB_SHARED_DATA)")
     s = next(x for x in read_strokes(STROKES) if x.meta["class"] == "rectangle")
     return np.c_[s.xy[:, 0], -s.xy[:, 1]], s.t
 

@@ -687,7 +687,21 @@ class TestSavedBeforeViewProviderChange(unittest.TestCase):
         for n in names:
             obj = doc.getObject(n)
             self.assertTrue(obj.isValid(), f"{n}: {obj.getStatusString()}")
-            assert_same_curves(self, shape_curves(obj), saved[n], exact=False)
+        # Segment and Smooth segment are exact operations: the same geometry as saved
+        for n in ("Segment", "SmoothSegment"):
+            assert_same_curves(self, shape_curves(doc.getObject(n)), saved[n], exact=False)
+        # Remove knots may improve between versions: the reopened object must compute
+        # what a new one with its settings computes now, remove Count knots and stay
+        # within its reported deviation (OCC's distToShape)
+        rk = doc.getObject("RemoveKnots")
+        fresh = rk_mod.make_remove_knots(list(rk.Source), count=rk.Count, method=rk.Method,
+                                         continuity=rk.Continuity, doc=doc, name="RemoveKnotsNew")
+        doc.recompute()
+        assert_same_curves(self, shape_curves(rk), shape_curves(fresh), exact=True)
+        self.assertEqual(rk.Shape.Edge1.Curve.NbPoles, saved["RemoveKnots"][0].n_poles)
+        src = doc.getObject("Zigzag").Shape.Edge1
+        P = np.array([vec(p) for p in src.discretize(Number=301)])
+        self.assertLessEqual(float(dist_to_shape(rk.Shape.Edge1, P).max()), float(rk.MaxDeviation.Value) + 1e-9)
         seg = doc.getObject("Segment")
         self.assertEqual(list(seg.AcceptedParameters), [0.3276, 0.5, 0.6714])
         E, S = seg.Shape.Edges, doc.getObject("Zigzag").Shape.Edge1

@@ -15,7 +15,8 @@ import FreeCAD
 
 from freecad_sketchwb import __version__
 
-__all__ = ["VERSION", "FeatureProxy", "add_property", "set_read_only", "new_feature", "view_provider_class", "normalise_links", "link_value"]
+__all__ = ["VERSION", "FeatureProxy", "add_property", "add_enum_property", "set_read_only", "new_feature",
+           "view_provider_class", "normalise_links", "link_value", "check_level", "display_points"]
 
 VERSION = __version__
 #: Property group of the inputs and of the computed values.
@@ -31,6 +32,39 @@ def add_property(obj, kind: str, name: str, group: str, doc: str, value: Any = N
             setattr(obj, name, value)
     if read_only:
         set_read_only(obj, name)
+
+
+def add_enum_property(obj, name: str, doc: str, choices: Sequence[str], default: str, group: str = INPUT_GROUP) -> None:
+    """Add an ``App::PropertyEnumeration`` of ``choices`` set to ``default`` if the object lacks it."""
+    if name not in obj.PropertiesList:
+        obj.addProperty("App::PropertyEnumeration", name, group, doc)
+        setattr(obj, name, list(choices))
+        setattr(obj, name, default)
+
+
+def check_level(level: Any) -> float:
+    """A real multiresolution level: a finite number >= 0 (else CurveError)."""
+    import math
+
+    from core.bspline import CurveError
+
+    try:
+        L = float(level)
+    except (TypeError, ValueError):
+        raise CurveError(f"level must be a number, got {level!r}") from None
+    if not (math.isfinite(L) and L >= 0.0):
+        raise CurveError(f"level must be a number >= 0, got {level!r}")
+    return L
+
+
+def display_points(P):
+    """Points ``(n, 3)`` for the 3D view: z = 0 added to plane points ``(n, 2)``."""
+    import numpy as np
+
+    P = np.asarray(P)
+    if P.shape[1] == 2:
+        P = np.c_[P, np.zeros(P.shape[0])]
+    return P
 
 
 def set_read_only(obj, name: str) -> None:
@@ -149,6 +183,13 @@ class FeatureProxy:
     def stamp(self, obj) -> None:
         if obj.SketchwbVersion != VERSION:
             obj.SketchwbVersion = VERSION
+
+    def store(self, obj, shape, **results: Any) -> None:
+        """End of :meth:`execute`: the shape, the result properties, the version stamp."""
+        obj.Shape = shape
+        for name, value in results.items():
+            setattr(obj, name, value)
+        self.stamp(obj)
 
     # persistence: FreeCAD 0.20 calls __getstate__/__setstate__, 1.x dumps/loads
     def __getstate__(self) -> dict:

@@ -32,7 +32,8 @@ import threading
 from collections import OrderedDict
 from typing import Any
 
-from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
+from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
+from .base import add_enum_property, add_property, link_value, new_feature, normalise_links
 
 __all__ = ["make_remove_knots", "RemoveKnotsFeature", "run_removal", "curve_fingerprint", "clear_cache",
            "CACHE_STATS", "MODES", "METHODS", "CONTINUITIES"]
@@ -164,13 +165,6 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
     return obj
 
 
-def _enum(obj, name: str, doc: str, choices: tuple, default: str) -> None:
-    if name not in obj.PropertiesList:
-        obj.addProperty("App::PropertyEnumeration", name, INPUT_GROUP, doc)
-        setattr(obj, name, list(choices))
-        setattr(obj, name, default)
-
-
 class RemoveKnotsFeature(FeatureProxy):
     """Proxy of a Remove knots object (path kept stable: saved documents name it)."""
 
@@ -180,13 +174,14 @@ class RemoveKnotsFeature(FeatureProxy):
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
                      "Edges meeting end to end, or a wire: the curve to simplify")
-        _enum(obj, "Mode", "Remove Count knots, or as many as Tolerance allows", MODES, "tolerance")
+        add_enum_property(obj, "Mode", "Remove Count knots, or as many as Tolerance allows", MODES, "tolerance")
         add_property(obj, "App::PropertyInteger", "Count", INPUT_GROUP, "Knot copies to remove (Mode count)", 1)
         add_property(obj, "App::PropertyLength", "Tolerance", INPUT_GROUP,
                      "Largest distance the curve may move (Mode tolerance)", 0.1)
-        _enum(obj, "Method", "Removal step: auto (best of all), standard (Tiller), lsq (least squares), "
-              "optimal (thesis 2.6)", METHODS, "auto")
-        _enum(obj, "Continuity", "The ends keep their points (C0) or also their tangents (C1)", CONTINUITIES, "C0")
+        add_enum_property(obj, "Method", "Removal step: auto (best of all), standard (Tiller), lsq (least squares), "
+                          "optimal (thesis 2.6)", METHODS, "auto")
+        add_enum_property(obj, "Continuity", "The ends keep their points (C0) or also their tangents (C1)",
+                          CONTINUITIES, "C0")
         add_property(obj, "App::PropertyInteger", "PolesBefore", RESULT_GROUP, "Poles of the source curve",
                      read_only=True)
         add_property(obj, "App::PropertyInteger", "PolesAfter", RESULT_GROUP, "Poles of the result",
@@ -205,10 +200,6 @@ class RemoveKnotsFeature(FeatureProxy):
 
         src = resolve_curve(obj.Source, what="Remove knots")
         res = run_removal(src.curve, obj.Mode, obj.Count, float(obj.Tolerance), obj.Method, obj.Continuity)
-        obj.Shape = pb.to_part_edge(res.curve)
-        obj.PolesBefore = int(res.poles_before)
-        obj.PolesAfter = int(res.poles_after)
-        obj.MaxDeviation = float(res.max_deviation)
-        obj.UsedMethod = str(res.method)
-        obj.SourceConversion = src.conversion.describe()
-        self.stamp(obj)
+        self.store(obj, pb.to_part_edge(res.curve), PolesBefore=int(res.poles_before),
+                   PolesAfter=int(res.poles_after), MaxDeviation=float(res.max_deviation), UsedMethod=str(res.method),
+                   SourceConversion=src.conversion.describe())

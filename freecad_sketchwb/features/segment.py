@@ -41,7 +41,8 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
+from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
+from .base import add_enum_property, add_property, display_points, link_value, new_feature, normalise_links
 
 __all__ = ["make_segment", "SegmentFeature", "SegmentSession", "plane_curve", "segment_curve", "split_shape",
            "METHODS", "PLANE_REL_TOL"]
@@ -188,11 +189,8 @@ class SegmentFeature(FeatureProxy):
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
                      "The plane curve to cut at its feature points")
-        if "Method" not in obj.PropertiesList:
-            obj.addProperty("App::PropertyEnumeration", "Method", INPUT_GROUP,
-                            "Proposal rule: multiscale turning excess, or the thesis's distance graph (4.6)")
-            obj.Method = list(METHODS)
-            obj.Method = METHODS[0]
+        add_enum_property(obj, "Method", "Proposal rule: multiscale turning excess, or the thesis's distance graph (4.6)",
+                          METHODS, METHODS[0])
         add_property(obj, "App::PropertyFloat", "Threshold", INPUT_GROUP,
                      "Proposal threshold (multiscale: turning excess in half turns; thesis: tr on the "
                      "normalised distance graph); -1: the method's default", -1.0)
@@ -222,12 +220,9 @@ class SegmentFeature(FeatureProxy):
                 obj.AcceptedParameters = proposed
         params = _check_accepted(src.curve, obj.AcceptedParameters)
         shape, segs = split_shape(src.curve, params)
-        obj.Shape = shape
-        obj.ProposedParameters = proposed
-        obj.SplitPoints = pb.vector_list(src.curve(params)) if len(params) else []
-        obj.SegmentCount = len(segs)
-        obj.SourceConversion = src.conversion.describe()
-        self.stamp(obj)
+        self.store(obj, shape, ProposedParameters=proposed,
+                   SplitPoints=pb.vector_list(src.curve(params)) if len(params) else [], SegmentCount=len(segs),
+                   SourceConversion=src.conversion.describe())
 
 
 class SegmentSession:
@@ -261,10 +256,8 @@ class SegmentSession:
     def points(self, params):
         import numpy as np
 
-        P = self.curve(np.asarray(params, dtype=float)) if len(params) else np.zeros((0, self.curve.dim))
-        if P.shape[1] == 2:
-            P = np.c_[P, np.zeros(P.shape[0])]
-        return P
+        return display_points(self.curve(np.asarray(params, dtype=float)) if len(params)
+                              else np.zeros((0, self.curve.dim)))
 
     def ring_radius(self, fraction: float) -> float:
         """``fraction`` of the diagonal of the curve's bounding box (marker rings)."""

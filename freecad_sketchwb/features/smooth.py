@@ -18,14 +18,16 @@ sparse product (see the GUI test for the timing).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from .base import (
     INPUT_GROUP,
     RESULT_GROUP,
     FeatureProxy,
+    add_enum_property,
     add_property,
+    check_level,
+    display_points,
     link_value,
     new_feature,
     normalise_links,
@@ -64,19 +66,13 @@ def make_smooth(source: Any, level: float, continuity: str = DEFAULT_CONTINUITY,
     ----------
     L. Chieppa, thesis (2009), 4.5 and 4.7.
     """
-    from core.bspline import CurveError
     from core.multires import parse_continuity
 
     from .sources import resolve_curve
 
     links = normalise_links(source)
     resolve_curve(links, what="Smooth")
-    try:
-        L = float(level)
-    except (TypeError, ValueError):
-        raise CurveError(f"level must be a number, got {level!r}") from None
-    if not (math.isfinite(L) and L >= 0.0):
-        raise CurveError(f"level must be a number >= 0, got {level!r}")
+    L = check_level(level)
     cont = parse_continuity(continuity)
     obj = new_feature(doc, name, SmoothFeature, "ViewProviderSmooth")
     obj.Source = link_value(links)
@@ -96,12 +92,8 @@ class SmoothFeature(FeatureProxy):
         add_property(obj, "App::PropertyFloat", "Level", INPUT_GROUP,
                      "Real multiresolution level L: 0 is one cubic Bezier segment, "
                      "FinestLevel is the source itself (refitted); the result has 2**ceil(L) + 3 poles", 0.0)
-        if "Continuity" not in obj.PropertiesList:
-            obj.addProperty("App::PropertyEnumeration", "Continuity", INPUT_GROUP,
-                            "What the result keeps of the source at both ends: none, C0 end points, "
-                            "C1 also tangents, C2 also curvature")
-            obj.Continuity = list(CONTINUITIES)
-            obj.Continuity = DEFAULT_CONTINUITY
+        add_enum_property(obj, "Continuity", "What the result keeps of the source at both ends: none, C0 end points, "
+                          "C1 also tangents, C2 also curvature", CONTINUITIES, DEFAULT_CONTINUITY)
         add_property(obj, "App::PropertyInteger", "FinestLevel", RESULT_GROUP,
                      "Finest level of the source (2**n + 3 poles after the refit)", read_only=True)
         add_property(obj, "App::PropertyInteger", "PoleCount", RESULT_GROUP, "Poles of the result", read_only=True)
@@ -122,14 +114,10 @@ class SmoothFeature(FeatureProxy):
 
         src = resolve_curve(obj.Source, what="Smooth")
         res = smooth(src.curve, obj.Level, obj.Continuity)
-        obj.Shape = pb.to_part_edge(res.curve)
-        obj.FinestLevel = int(res.finest_level)
-        obj.PoleCount = int(res.curve.n_poles)
-        obj.SourcePoles = int(src.curve.n_poles)
-        obj.Deviation = float(res.deviation)
-        obj.RefitDeviation = float(res.refit_deviation)
-        obj.SourceConversion = src.conversion.describe()
-        self.stamp(obj)
+        self.store(obj, pb.to_part_edge(res.curve), FinestLevel=int(res.finest_level),
+                   PoleCount=int(res.curve.n_poles), SourcePoles=int(src.curve.n_poles),
+                   Deviation=float(res.deviation), RefitDeviation=float(res.refit_deviation),
+                   SourceConversion=src.conversion.describe())
 
 
 def display_samples(finest: int) -> int:
@@ -192,12 +180,7 @@ class SmoothSession:
 
     def points_of(self, k: int, poles):
         """Display points of the level-``k`` curve with these poles."""
-        import numpy as np
-
-        P = self._design[k] @ poles
-        if P.shape[1] == 2:
-            P = np.c_[P, np.zeros(P.shape[0])]
-        return P
+        return display_points(self._design[k] @ poles)
 
     def curve(self, level: float, continuity: str):
         return self.mr.curve(level, continuity)

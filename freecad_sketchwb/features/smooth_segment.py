@@ -34,11 +34,11 @@ L. Chieppa, thesis (2009), 4.5, 4.7 and ch. 5 (figures 5.12-5.14).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
-from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
+from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
+from .base import add_enum_property, add_property, check_level, display_points, link_value, new_feature, normalise_links
 
 __all__ = ["make_smooth_segment", "SmoothSegmentFeature", "SmoothSegmentSession", "SegmentChain",
            "segment_chain", "CONTINUITIES", "SELECT_SEGMENT"]
@@ -138,18 +138,6 @@ def segment_chain(source: Any) -> SegmentChain:
     return SegmentChain(tuple(out), index, links_text(links))
 
 
-def _check_level(level: Any) -> float:
-    from core.bspline import CurveError
-
-    try:
-        L = float(level)
-    except (TypeError, ValueError):
-        raise CurveError(f"level must be a number, got {level!r}") from None
-    if not (math.isfinite(L) and L >= 0.0):
-        raise CurveError(f"level must be a number >= 0, got {level!r}")
-    return L
-
-
 def _check_continuity(continuity: Any) -> str:
     from core.bspline import CurveError
 
@@ -179,7 +167,7 @@ def make_smooth_segment(source: Any, level: float, continuity: str = "C1", doc=N
     """
     links = normalise_links(source)
     segment_chain(links)
-    L = _check_level(level)
+    L = check_level(level)
     cont = _check_continuity(continuity)
     obj = new_feature(doc, name, SmoothSegmentFeature)
     obj.Source = link_value(links)
@@ -207,11 +195,8 @@ class SmoothSegmentFeature(FeatureProxy):
         add_property(obj, "App::PropertyFloat", "Level", INPUT_GROUP,
                      "Real multiresolution level of the smoothed segment (0: one cubic Bezier; "
                      "FinestLevel: its refit)", 0.0)
-        if "Continuity" not in obj.PropertiesList:
-            obj.addProperty("App::PropertyEnumeration", "Continuity", INPUT_GROUP,
-                            "Kept at the joins with the neighbours: C0 points, C1 also derivatives")
-            obj.Continuity = list(CONTINUITIES)
-            obj.Continuity = "C1"
+        add_enum_property(obj, "Continuity", "Kept at the joins with the neighbours: C0 points, C1 also derivatives",
+                          CONTINUITIES, "C1")
         add_property(obj, "App::PropertyInteger", "FinestLevel", RESULT_GROUP,
                      "Finest level of the segment's refit", read_only=True)
         add_property(obj, "App::PropertyInteger", "SegmentIndex", RESULT_GROUP,
@@ -234,14 +219,10 @@ class SmoothSegmentFeature(FeatureProxy):
         chain = segment_chain(obj.Source)
         res = smooth_in_chain(chain, obj.Level, obj.Continuity)
         edges = [pb.to_part_edge(s) for s in res.segments]
-        obj.Shape = Part.Wire(edges) if len(edges) > 1 else edges[0]
-        obj.FinestLevel = int(res.finest_level)
-        obj.SegmentIndex = int(res.index)
-        obj.SegmentCount = len(res.segments)
-        obj.PoleCount = int(res.segments[res.index].n_poles)
-        obj.Deviation = float(res.deviation)
-        obj.RefitDeviation = float(res.refit_deviation)
-        self.stamp(obj)
+        self.store(obj, Part.Wire(edges) if len(edges) > 1 else edges[0], FinestLevel=int(res.finest_level),
+                   SegmentIndex=int(res.index), SegmentCount=len(res.segments),
+                   PoleCount=int(res.segments[res.index].n_poles), Deviation=float(res.deviation),
+                   RefitDeviation=float(res.refit_deviation))
 
 
 class SmoothSegmentSession:
@@ -283,10 +264,6 @@ class SmoothSegmentSession:
         """Exactly what the object computes: the :class:`~core.splitting.SegmentSmoothing`."""
         return smooth_in_chain(self.chain, level, _check_continuity(continuity))
 
-    def points_of(self, curve):
-        import numpy as np
-
-        P = curve(self.u)
-        if P.shape[1] == 2:
-            P = np.c_[P, np.zeros(P.shape[0])]
-        return P
+    def points_of(self, curve, u=None):
+        """Display points ``(n, 3)`` of ``curve`` at ``u`` (default: the preview's samples)."""
+        return display_points(curve(self.u if u is None else u))

@@ -13,7 +13,8 @@ cmd_smooth_segment    the Smooth segment command
 cmd_remove_knots      the Remove knots command
 cmd_sketch_stroke     the Sketch stroke command (freehand strokes into a Sketcher sketch)
 cmd_curvature_comb    the Curvature comb command (comb overlay, curvature plot)
-panel_base            task panel base: preview life cycle, OK/Cancel, the undo transaction
+panel_base            task panel base: preview life cycle, OK/Cancel, the undo transaction, small widget rows
+level_controls        a linked slider and spin box; the level panel base (Smooth, Smooth segment)
 smooth_panel          the Smooth task panel (level slider, continuity, live preview)
 fit_panel             the Fit task panel (level, tremor filter, live preview)
 segment_panel         the Segment task panel (proposed points, accept/remove/add, live threshold)
@@ -23,7 +24,7 @@ sketch_panel          the Sketch stroke task panel (draw strokes, levels per seg
 stroke_recorder       pen strokes in the 3D view (Coin event callbacks, projection onto a plane)
 curvature_comb        the curvature comb overlay in the 3D view
 curvature_plot        curvature against arc length (matplotlib, PNG bytes)
-preview               the temporary curve in the 3D view (a Coin node, not in the document)
+preview               the temporary curve in the 3D view (a Coin node, not in the document); overlay helpers
 view_providers        view providers of the Smooth and Fit objects (icons, double-click to edit)
 view_providers_more   view providers of the Segment, Smooth segment and Remove knots objects
 

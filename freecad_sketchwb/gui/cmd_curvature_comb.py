@@ -79,6 +79,7 @@ class CombPanel(PreviewPanel):
     TITLE = "Curvature comb"
     ICON = "curvature_comb"
     TRANSACTION = "Curvature comb"
+    OVERLAYS = ("overlay",)
 
     def __init__(self, links):
         from core.curvature import auto_scale, extent
@@ -174,17 +175,6 @@ class CombPanel(PreviewPanel):
     def commands(self) -> list[str]:
         return []
 
-    def close(self) -> None:
-        ov = getattr(self, "overlay", None)
-        if ov is not None:
-            ov.remove()
-        super().close()
-
-    def abandon(self) -> None:
-        ov = getattr(self, "overlay", None)
-        if ov is not None:
-            ov.remove()
-        super().abandon()
 
 
 class CurvatureCombCommand(SelectionCommand):

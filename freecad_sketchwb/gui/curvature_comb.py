@@ -9,10 +9,11 @@ unpickable, removed when its panel closes.
 
 from __future__ import annotations
 
-import gc
 from typing import Sequence
 
 import numpy as np
+
+from .preview import SceneOverlay, add_layer, set_lines, set_polylines
 
 __all__ = ["edge_combs", "edge_curves", "CombOverlay", "TOOTH_COLOR", "ENVELOPE_COLOR"]
 
@@ -37,77 +38,29 @@ def edge_combs(edges: Sequence, n_teeth: int = 200, scale: float | None = None) 
     return [comb(c, n_teeth, s) for c in curves]
 
 
-class CombOverlay:
+class CombOverlay(SceneOverlay):
     """Combs drawn in a 3D view (teeth and tip envelope), outside the document."""
 
     def __init__(self, view=None):
-        from pivy import coin
-
-        import FreeCADGui as Gui
-
-        self.view = view or Gui.ActiveDocument.ActiveView
-        self.root = coin.SoSeparator()
-        self.root.setName("SketchwbComb")
-        pick = coin.SoPickStyle()
-        pick.style = coin.SoPickStyle.UNPICKABLE
-        self.root.addChild(pick)
-        self.teeth_coords, self.teeth_lines = self._lines(coin, TOOTH_COLOR, 1.0)
-        self.env_coords, self.env_lines = self._lines(coin, ENVELOPE_COLOR, 2.0)
-        self.scene = self.view.getSceneGraph()
-        self.scene.addChild(self.root)
-
-    def _lines(self, coin, color, width):
-        sep = coin.SoSeparator()
-        col = coin.SoBaseColor()
-        col.rgb.setValue(*color)
-        style = coin.SoDrawStyle()
-        style.lineWidth = float(width)
-        coords = coin.SoCoordinate3()
-        lines = coin.SoLineSet()
-        lines.numVertices.setValue(0)
-        for node in (col, style, coords, lines):
-            sep.addChild(node)
-        self.root.addChild(sep)
-        return coords, lines
+        super().__init__(view, "SketchwbComb")
+        self.teeth_coords, self.teeth_lines = add_layer(self.root, TOOTH_COLOR, 1.0)
+        self.env_coords, self.env_lines = add_layer(self.root, ENVELOPE_COLOR, 2.0)
+        self.attach()
 
     @property
     def n_teeth(self) -> int:
         return int(self.teeth_lines.numVertices.getNum()) if self.teeth_coords.point.getNum() else 0
 
     def set_combs(self, combs: Sequence) -> None:
-        """Show ``combs`` (:class:`core.curvature.Comb`, 3-D points)."""
+        """Show ``combs`` (:class:`core.curvature.Comb`, 3-D points): a line per tooth, an envelope per comb."""
         if not combs:
             self.clear()
             return
         teeth = np.vstack([np.stack([c.base, c.tips], axis=1).reshape(-1, 3) for c in combs])
-        env = np.vstack([c.tips for c in combs])
-        _set(self.teeth_coords, self.teeth_lines, teeth, [2] * (teeth.shape[0] // 2))
-        _set(self.env_coords, self.env_lines, env, [c.tips.shape[0] for c in combs])
+        set_lines(self.teeth_coords, self.teeth_lines, teeth, [2] * (teeth.shape[0] // 2))
+        set_polylines(self.env_coords, self.env_lines, [c.tips for c in combs])
 
     def clear(self) -> None:
         for coords, lines in ((self.teeth_coords, self.teeth_lines), (self.env_coords, self.env_lines)):
             lines.numVertices.setValue(0)
             coords.point.setNum(0)
-
-    def remove(self) -> None:
-        if self.scene is not None:
-            idx = self.scene.findChild(self.root)
-            if idx >= 0:
-                self.scene.removeChild(idx)
-            self.scene = None
-
-
-def _set(coords, lines, P: np.ndarray, counts: list) -> None:
-    """Coordinates and per-line vertex counts, the cyclic collector paused (see .preview)."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        pts = P.tolist()
-        coords.point.setNum(len(pts))
-        coords.point.setValues(0, len(pts), pts)
-        lines.numVertices.setNum(len(counts))
-        lines.numVertices.setValues(0, len(counts), [int(c) for c in counts])
-        del pts
-    finally:
-        if enabled:
-            gc.enable()

@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 from PySide import QtGui
 
-from .panel_base import PreviewPanel, links_code, spin_row
+from .panel_base import PreviewPanel, spin_row
 
 __all__ = ["FitTaskPanel"]
 
@@ -119,18 +119,8 @@ class FitTaskPanel(PreviewPanel):
         )
 
     def commands(self) -> list[str]:
-        doc = f"App.getDocument({self.doc.Name!r})"
         if self.edit_object is not None:
-            ref = f"{doc}.getObject({self.edit_object.Name!r})"
-            return [
-                f"{ref}.Level = {-1 if self.level is None else self.level}",
-                f"{ref}.TremorFilter = {self.tremor_filter!r}",
-                f"{ref}.FilterStrength = {-1.0 if self.strength is None else self.strength!r}",
-                f"{doc}.recompute()",
-            ]
-        return [
-            "import freecad_sketchwb.features.fit as sketchwb_fit",
-            f"sketchwb_fit.make_fit({links_code(self.doc, self.links)}, level={self.level!r}, "
-            f"tremor_filter={self.tremor_filter!r}, strength={self.strength!r}, doc={doc})",
-            f"{doc}.recompute()",
-        ]
+            return self.edit_commands(Level=-1 if self.level is None else self.level, TremorFilter=self.tremor_filter,
+                                      FilterStrength=-1.0 if self.strength is None else self.strength)
+        return self.make_commands("fit", "make_fit", f"level={self.level!r}, tremor_filter={self.tremor_filter!r}, "
+                                                     f"strength={self.strength!r}")

@@ -22,7 +22,8 @@ from PySide import QtCore, QtGui
 
 from .resources import icon_path
 
-__all__ = ["PreviewPanel", "run_transaction", "links_code", "open_panels", "ERROR_STYLE"]
+__all__ = ["PreviewPanel", "run_transaction", "links_code", "open_panels", "ERROR_STYLE", "spin_row", "debounce",
+           "add_label", "combo_row", "select_text"]
 
 ERROR_STYLE = "color: #b00020;"
 _OPEN: "weakref.WeakSet[PreviewPanel]" = weakref.WeakSet()
@@ -68,6 +69,8 @@ class PreviewPanel:
     TITLE = "sketchwb"
     ICON = "workbench"
     TRANSACTION = "sketchwb"
+    #: Attributes holding more 3D-view parts (with a ``remove()``) that close and abandon take away.
+    OVERLAYS: tuple[str, ...] = ()
 
     def __init__(self, doc, edit_object=None, markers: bool = False):
         from .preview import CurvePreview
@@ -91,8 +94,15 @@ class PreviewPanel:
         self.layout.addWidget(self.error_label)
         self.layout.addStretch(1)
 
+    def _remove_overlays(self) -> None:
+        for name in self.OVERLAYS:
+            part = getattr(self, name, None)
+            if part is not None:
+                part.remove()
+
     def abandon(self) -> None:
         """Undo what the constructor did (the preview) when it fails half-way."""
+        self._remove_overlays()
         self.closed = True
         _OPEN.discard(self)
         self.preview.remove()
@@ -114,6 +124,27 @@ class PreviewPanel:
 
     def compute(self) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
+
+    def doc_code(self) -> str:
+        """Python source naming the panel's document."""
+        return f"App.getDocument({self.doc.Name!r})"
+
+    def edit_commands(self, **values: Any) -> list[str]:
+        """Edit mode: lines setting the edited object's properties, then a recompute."""
+        d = self.doc_code()
+        ref = f"{d}.getObject({self.edit_object.Name!r})"
+        return [f"{ref}.{name} = {value!r}" for name, value in values.items()] + [f"{d}.recompute()"]
+
+    def make_commands(self, module: str, function: str, arguments: str) -> list[str]:
+        """Create mode: ``freecad_sketchwb.features.<module>.<function>(links, arguments,
+        doc=...)`` on the panel's links, then a recompute."""
+        d = self.doc_code()
+        alias = f"sketchwb_{module}"
+        return [
+            f"import freecad_sketchwb.features.{module} as {alias}",
+            f"{alias}.{function}({links_code(self.doc, self.links)}, {arguments}, doc={d})",
+            f"{d}.recompute()",
+        ]
 
     def commands(self) -> list[str]:  # pragma: no cover - overridden
         raise NotImplementedError
@@ -140,6 +171,7 @@ class PreviewPanel:
     def close(self) -> None:
         if self.closed:
             return
+        self._remove_overlays()
         self.closed = True
         _OPEN.discard(self)
         self.preview.remove()
@@ -165,3 +197,32 @@ def debounce(parent: QtGui.QWidget, msec: int, slot) -> QtCore.QTimer:
     t.setInterval(msec)
     t.timeout.connect(slot)
     return t
+
+
+def add_label(layout, text: str = "", name: str | None = None) -> QtGui.QLabel:
+    """A word-wrapping label added to ``layout``."""
+    label = QtGui.QLabel(text)
+    if name:
+        label.setObjectName(name)
+    label.setWordWrap(True)
+    layout.addWidget(label)
+    return label
+
+
+def combo_row(layout, label: str, name: str, items: Sequence[str], tooltip: str | None = None) -> QtGui.QComboBox:
+    """A combo box of ``items`` named ``name``, added to ``layout`` after ``label``."""
+    combo = QtGui.QComboBox()
+    combo.setObjectName(name)
+    combo.addItems(list(items))
+    if tooltip:
+        combo.setToolTip(tooltip)
+    layout.addLayout(spin_row(label, combo))
+    return combo
+
+
+def select_text(combo: QtGui.QComboBox, text: str | None, default: str | None = None) -> None:
+    """Select the item ``text`` (else ``default``, else the first item)."""
+    idx = combo.findText(text) if text else -1
+    if idx < 0 and default is not None:
+        idx = combo.findText(default)
+    combo.setCurrentIndex(max(idx, 0))

@@ -32,7 +32,7 @@ from PySide import QtGui
 
 import FreeCAD as App
 
-from .panel_base import PreviewPanel, debounce, links_code, spin_row
+from .panel_base import PreviewPanel, add_label, combo_row, debounce, select_text, spin_row
 
 __all__ = ["RemoveKnotsTaskPanel", "FAST_MS", "DEBOUNCE_MS", "POLL_MS"]
 
@@ -84,16 +84,10 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sketchwb-remove-knots")
         diag = float(np.linalg.norm(np.ptp(c.poles, axis=0)))
 
-        src = QtGui.QLabel(f"Source: {self.resolved.description}\n{c.n_poles} poles, degree {c.degree}, "
-                           f"{self.n_inner} interior knot copies ({self.resolved.conversion.describe()})")
-        src.setWordWrap(True)
-        self.layout.addWidget(src)
-
-        self.mode_combo = QtGui.QComboBox()
-        self.mode_combo.setObjectName("sketchwbRkMode")
-        self.mode_combo.addItems(list(MODES))
-        self.mode_combo.setToolTip("count: remove that many knots; tolerance: as many as keep the curve within it")
-        self.layout.addLayout(spin_row("Remove by:", self.mode_combo))
+        add_label(self.layout, f"Source: {self.resolved.description}\n{c.n_poles} poles, degree {c.degree}, "
+                               f"{self.n_inner} interior knot copies ({self.resolved.conversion.describe()})")
+        self.mode_combo = combo_row(self.layout, "Remove by:", "sketchwbRkMode", MODES,
+                                    "count: remove that many knots; tolerance: as many as keep the curve within it")
         self.count_spin = QtGui.QSpinBox()
         self.count_spin.setObjectName("sketchwbRkCount")
         self.count_spin.setRange(0, max(self.n_inner, 0))
@@ -105,40 +99,27 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self.tol_spin.setSingleStep(max(1e-4, float(f"{diag * 1e-3:.1g}")))
         self.tol_spin.setSuffix(" mm")
         self.layout.addLayout(spin_row("Tolerance:", self.tol_spin))
-        self.method_combo = QtGui.QComboBox()
-        self.method_combo.setObjectName("sketchwbRkMethod")
-        self.method_combo.addItems(list(METHODS))
-        self.method_combo.setToolTip("auto: the best of every available step; standard: Tiller; "
-                                     "lsq: least-squares refit; optimal: the thesis's method (2.6)")
-        self.layout.addLayout(spin_row("Method:", self.method_combo))
-        self.cont_combo = QtGui.QComboBox()
-        self.cont_combo.setObjectName("sketchwbRkContinuity")
-        self.cont_combo.addItems(list(CONTINUITIES))
-        self.cont_combo.setToolTip("The ends keep their points (C0) or also their tangents (C1)")
-        self.layout.addLayout(spin_row("Continuity at the ends:", self.cont_combo))
-
-        self.readout = QtGui.QLabel("")
-        self.readout.setObjectName("sketchwbRkReadout")
-        self.readout.setWordWrap(True)
-        self.layout.addWidget(self.readout)
+        self.method_combo = combo_row(self.layout, "Method:", "sketchwbRkMethod", METHODS,
+                                      "auto: the best of every available step; standard: Tiller; "
+                                      "lsq: least-squares refit; optimal: the thesis's method (2.6)")
+        self.cont_combo = combo_row(self.layout, "Continuity at the ends:", "sketchwbRkContinuity", CONTINUITIES,
+                                    "The ends keep their points (C0) or also their tangents (C1)")
+        self.readout = add_label(self.layout, "", "sketchwbRkReadout")
         self.busy_bar = QtGui.QProgressBar()
         self.busy_bar.setObjectName("sketchwbRkBusy")
         self.busy_bar.setRange(0, 0)  # no known end: Qt's busy indicator
         self.busy_bar.setTextVisible(False)
         self.busy_bar.setMaximumHeight(10)
         self.layout.addWidget(self.busy_bar)
-        self.busy_label = QtGui.QLabel("")
-        self.busy_label.setObjectName("sketchwbRkBusyText")
-        self.busy_label.setWordWrap(True)
-        self.layout.addWidget(self.busy_label)
+        self.busy_label = add_label(self.layout, "", "sketchwbRkBusyText")
         self.ok_pending = False
         self.finish_layout()
 
-        self.mode_combo.setCurrentIndex(max(0, self.mode_combo.findText(mode)))
+        select_text(self.mode_combo, mode)
         self.count_spin.setValue(self.n_inner // 2 if count is None else int(count))
         self.tol_spin.setValue(float(f"{5e-3 * diag:.2g}") if tolerance is None else float(tolerance))
-        self.method_combo.setCurrentIndex(max(0, self.method_combo.findText(method)))
-        self.cont_combo.setCurrentIndex(max(0, self.cont_combo.findText(continuity)))
+        select_text(self.method_combo, method)
+        select_text(self.cont_combo, continuity)
         self._update_enabled()
         self._debounce = debounce(self.form, DEBOUNCE_MS, self._start)
         self._poll = debounce(self.form, POLL_MS, self._check_job)
@@ -263,7 +244,7 @@ class RemoveKnotsTaskPanel(PreviewPanel):
             self.readout.setText(
                 f"Poles: {res.poles_before} -> {res.poles_after} ({res.poles_before - res.poles_after} knots removed)\n"
                 f"Max deviation: {res.max_deviation:.4g} mm (two-sided, certified); method {res.method}\n"
-                f"computed in {ms:.0f} ms"
+                + (f"computed in {ms:.0f} ms" if ms >= 1.0 else "the same settings' earlier result")
             )
         if self._requested_at is not None:
             self.last_update_ms = (time.perf_counter() - self._requested_at) * 1e3
@@ -305,18 +286,11 @@ class RemoveKnotsTaskPanel(PreviewPanel):
 
     def commands(self) -> list[str]:
         mode, count, tol, method, cont = self.settings()
-        d = f"App.getDocument({self.doc.Name!r})"
         if self.edit_object is not None:
-            ref = f"{d}.getObject({self.edit_object.Name!r})"
-            return [f"{ref}.Mode = {mode!r}", f"{ref}.Count = {count!r}", f"{ref}.Tolerance = {tol!r}",
-                    f"{ref}.Method = {method!r}", f"{ref}.Continuity = {cont!r}", f"{d}.recompute()"]
+            return self.edit_commands(Mode=mode, Count=count, Tolerance=tol, Method=method, Continuity=cont)
         amount = f"count={count!r}" if mode == "count" else f"tolerance={tol!r}"
-        return [
-            "import freecad_sketchwb.features.remove_knots as sketchwb_remove_knots",
-            f"sketchwb_remove_knots.make_remove_knots({links_code(self.doc, self.links)}, {amount}, "
-            f"method={method!r}, continuity={cont!r}, doc={d})",
-            f"{d}.recompute()",
-        ]
+        return self.make_commands("remove_knots", "make_remove_knots",
+                                  f"{amount}, method={method!r}, continuity={cont!r}")
 
     def close(self) -> None:
         if self.closed:

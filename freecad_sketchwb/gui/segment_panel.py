@@ -33,7 +33,9 @@ from typing import Any, Sequence
 
 from PySide import QtCore, QtGui
 
-from .panel_base import PreviewPanel, links_code, spin_row
+from .level_controls import LinkedSlider
+from .panel_base import PreviewPanel, add_label, combo_row, select_text
+from .preview import SceneOverlay, add_layer, set_coordinates, set_lines, set_polylines
 
 __all__ = ["SegmentTaskPanel", "SegmentPreview", "draw_on_top", "SLIDER_STEPS", "MATCH_FRACTION", "PICK_PIXELS"]
 
@@ -70,7 +72,7 @@ def draw_on_top(root) -> None:
     root.insertChild(depth, 0)
 
 
-class SegmentPreview:
+class SegmentPreview(SceneOverlay):
     """Coin preview: segments in alternating colours, accepted and removed markers.
 
     One ``SoSeparator`` named ``SketchwbPreview`` under the view's scene graph,
@@ -80,32 +82,14 @@ class SegmentPreview:
     def __init__(self, view=None, ring_radius: float = 0.0, plane=None):
         from pivy import coin
 
-        import FreeCADGui as Gui
-
-        self.view = view or Gui.ActiveDocument.ActiveView
+        super().__init__(view)
         self.ring_radius = float(ring_radius)
         self.plane = plane  # (2, 3) orthonormal basis of the rings' plane; None: XY
         self._segments = 0
-        self.root = coin.SoSeparator()
-        self.root.setName("SketchwbPreview")
-        pick = coin.SoPickStyle()
-        pick.style = coin.SoPickStyle.UNPICKABLE
-        self.root.addChild(pick)
         style = coin.SoDrawStyle()
         style.lineWidth = 3.0
         self.root.addChild(style)
-        self.lines = []
-        for color in SEGMENT_COLORS:
-            sep = coin.SoSeparator()
-            col = coin.SoBaseColor()
-            col.rgb.setValue(*color)
-            coords = coin.SoCoordinate3()
-            ls = coin.SoLineSet()
-            ls.numVertices.setValue(0)
-            for n in (col, coords, ls):
-                sep.addChild(n)
-            self.root.addChild(sep)
-            self.lines.append((coords, ls))
+        self.lines = [add_layer(self.root, color) for color in SEGMENT_COLORS]
         self.markers = []
         self.rings = []
         for color, kind in ((ACCEPTED_COLOR, "CIRCLE_FILLED_9_9"), (REMOVED_COLOR, "CROSS_9_9"),
@@ -128,12 +112,7 @@ class SegmentPreview:
             self.markers.append((coords, ms))
             self.rings.append((rcoords, rlines))
         draw_on_top(self.root)
-        self.scene = self.view.getSceneGraph()
-        self.scene.addChild(self.root)
-
-    @property
-    def attached(self) -> bool:
-        return self.scene is not None
+        self.attach()
 
     @property
     def n_accepted(self) -> int:
@@ -153,31 +132,18 @@ class SegmentPreview:
 
     def set_segments(self, pieces: Sequence) -> None:
         """Polylines ``pieces[i]`` (``(n_i, 3)``), even ones in the first colour."""
-        import numpy as np
-
-        from .preview import _set_coordinates
-
         self._segments = len(pieces)
         for k, (coords, ls) in enumerate(self.lines):
-            group = [p for i, p in enumerate(pieces) if i % 2 == k]
-            if not group:
-                coords.point.setNum(0)
-                ls.numVertices.setValue(0)
-                continue
-            _set_coordinates(coords, np.vstack(group))
-            ls.numVertices.setValues(0, len(group), [int(p.shape[0]) for p in group])
-            ls.numVertices.setNum(len(group))
+            set_polylines(coords, ls, [p for i, p in enumerate(pieces) if i % 2 == k])
 
     def set_markers(self, accepted, removed, added=None) -> None:
         """Filled circles at ``accepted``, crosses at ``removed``, diamonds at ``added`` (user points)."""
         import numpy as np
 
-        from .preview import _set_coordinates
-
         added = np.zeros((0, 3)) if added is None else added
         for (coords, ms), (rcoords, rlines), P in zip(self.markers, self.rings, (accepted, removed, added)):
             if P.shape[0]:
-                _set_coordinates(coords, P)
+                set_coordinates(coords, P)
             else:
                 coords.point.setNum(0)
             ms.numPoints = int(P.shape[0])
@@ -187,8 +153,6 @@ class SegmentPreview:
         """A circle of ``ring_radius`` around each point, in the curve's plane."""
         import numpy as np
 
-        from .preview import _set_coordinates
-
         if self.ring_radius <= 0 or P.shape[0] == 0:
             rcoords.point.setNum(0)
             rlines.numVertices.setValue(0)
@@ -196,24 +160,13 @@ class SegmentPreview:
         basis = np.array([[1.0, 0, 0], [0, 1.0, 0]]) if self.plane is None else np.asarray(self.plane)
         a = np.linspace(0.0, 2.0 * np.pi, RING_SIDES + 1)
         ring = self.ring_radius * (np.cos(a)[:, None] * basis[0] + np.sin(a)[:, None] * basis[1])
-        pts = np.vstack([p + ring for p in P])
-        _set_coordinates(rcoords, pts)
-        n = P.shape[0]
-        rlines.numVertices.setValues(0, n, [RING_SIDES + 1] * n)
-        rlines.numVertices.setNum(n)
+        set_lines(rcoords, rlines, np.vstack([p + ring for p in P]), [RING_SIDES + 1] * P.shape[0])
 
     def clear(self) -> None:
         import numpy as np
 
         self.set_segments([])
         self.set_markers(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
-
-    def remove(self) -> None:
-        if self.scene is not None:
-            idx = self.scene.findChild(self.root)
-            if idx >= 0:
-                self.scene.removeChild(idx)
-            self.scene = None
 
 
 class _PickSelectionGuard:
@@ -256,7 +209,7 @@ class SegmentTaskPanel(PreviewPanel):
 
         s = self.session
         self.last_step_ms = float("nan")
-        self._syncing = False
+        self._syncing = False  # the list is being rebuilt
         a, b = s.curve.domain
         self._tol = MATCH_FRACTION * (b - a)
         self.removed: list[float] = []  # parameters the user unchecked
@@ -265,34 +218,17 @@ class SegmentTaskPanel(PreviewPanel):
         self.params: list[float] = []
         self.proposal = None
 
-        src = QtGui.QLabel(f"Source: {s.description}\n{s.curve.n_poles} poles, degree {s.curve.degree} "
-                           f"({s.conversion.describe()})")
-        src.setWordWrap(True)
-        self.layout.addWidget(src)
-
-        self.method_combo = QtGui.QComboBox()
-        self.method_combo.setObjectName("sketchwbSegmentMethod")
-        self.method_combo.addItems(list(METHODS))
-        self.method_combo.setToolTip("multiscale: corners by the turning excess at several scales; "
-                                     "thesis: maxima of the distance graph to the baseline level (4.6)")
-        self.layout.addLayout(spin_row("Method:", self.method_combo))
-
-        self.slider = QtGui.QSlider(QtCore.Qt.Horizontal)
-        self.slider.setObjectName("sketchwbSegmentThresholdSlider")
-        self.slider.setRange(0, SLIDER_STEPS)
-        self.slider.setSingleStep(5)
-        self.slider.setPageStep(50)
-        self.layout.addWidget(QtGui.QLabel("Threshold (more points - fewer points):"))
-        self.layout.addWidget(self.slider)
-        self.spin = QtGui.QDoubleSpinBox()
-        self.spin.setObjectName("sketchwbSegmentThreshold")
-        self.spin.setRange(0.0, 1.0)
-        self.spin.setDecimals(3)
-        self.spin.setSingleStep(0.01)
-        self.layout.addLayout(spin_row("Threshold:", self.spin))
-        self.threshold_label = QtGui.QLabel("")
-        self.threshold_label.setWordWrap(True)
-        self.layout.addWidget(self.threshold_label)
+        add_label(self.layout, f"Source: {s.description}\n{s.curve.n_poles} poles, degree {s.curve.degree} "
+                               f"({s.conversion.describe()})")
+        self.method_combo = combo_row(self.layout, "Method:", "sketchwbSegmentMethod", METHODS,
+                                      "multiscale: corners by the turning excess at several scales; "
+                                      "thesis: maxima of the distance graph to the baseline level (4.6)")
+        self.threshold_control = LinkedSlider(
+            self.layout, "Threshold (more points - fewer points):", "Threshold:", 1.0, SLIDER_STEPS,
+            slider_name="sketchwbSegmentThresholdSlider", spin_name="sketchwbSegmentThreshold", decimals=3,
+            spin_step=0.01, page_step=50, on_change=self.refresh)
+        self.slider, self.spin = self.threshold_control.slider, self.threshold_control.spin
+        self.threshold_label = add_label(self.layout)
 
         self.layout.addWidget(QtGui.QLabel("Split points (uncheck to remove):"))
         self.list = QtGui.QListWidget()
@@ -324,21 +260,12 @@ class SegmentTaskPanel(PreviewPanel):
         self.add_button.setToolTip("Add a split point at this curve parameter")
         add_row.addWidget(self.add_button)
         self.layout.addLayout(add_row)
-        self.add_label = QtGui.QLabel("or click on the curve in the 3D view")
-        self.add_label.setObjectName("sketchwbSegmentAddStatus")
-        self.add_label.setWordWrap(True)
-        self.layout.addWidget(self.add_label)
-
-        self.result_label = QtGui.QLabel("")
-        self.result_label.setWordWrap(True)
-        self.layout.addWidget(self.result_label)
+        self.add_label = add_label(self.layout, "or click on the curve in the 3D view", "sketchwbSegmentAddStatus")
+        self.result_label = add_label(self.layout)
         self.finish_layout()
 
-        idx = self.method_combo.findText(method or METHODS[0])
-        self.method_combo.setCurrentIndex(max(idx, 0))
-        self._set_threshold(self.default_threshold() if threshold is None else float(threshold))
-        self.slider.valueChanged.connect(self._on_slider)
-        self.spin.valueChanged.connect(self._on_spin)
+        select_text(self.method_combo, method, METHODS[0])
+        self.threshold_control.set_value(self.default_threshold() if threshold is None else float(threshold))
         self.method_combo.currentIndexChanged.connect(self._on_method)
         self.list.itemChanged.connect(self._on_item)
         self.all_button.clicked.connect(lambda: self._check_all(True))
@@ -353,45 +280,21 @@ class SegmentTaskPanel(PreviewPanel):
 
     @property
     def threshold(self) -> float:
-        return round(float(self.spin.value()), 6)
+        return self.threshold_control.value
 
     def default_threshold(self) -> float:
         return float(self.session.propose(self.method, None).threshold)
 
-    def _set_threshold(self, value: float) -> None:
-        v = min(max(float(value), 0.0), 1.0)
-        self._syncing = True
-        self.spin.setValue(v)
-        self.slider.setValue(int(round(v * SLIDER_STEPS)))
-        self._syncing = False
-
     def set_threshold(self, value: float) -> None:
         """Move the slider and spin box to ``value``; the proposal follows."""
-        self._set_threshold(value)
+        self.threshold_control.set_value(value)
         self.refresh()
 
     def set_method(self, method: str) -> None:
         self.method_combo.setCurrentIndex(self.method_combo.findText(method))
 
-    def _on_slider(self, value: int) -> None:
-        if self._syncing:
-            return
-        self._syncing = True
-        self.spin.setValue(value / SLIDER_STEPS)
-        self._syncing = False
-        self.refresh()
-
-    def _on_spin(self, value: float) -> None:
-        if self._syncing:
-            return
-        self._syncing = True
-        self.slider.setValue(int(round(value * SLIDER_STEPS)))
-        self._syncing = False
-        self.refresh()
-
     def _on_method(self, _index: int) -> None:
-        self._set_threshold(self.default_threshold())
-        self.refresh()
+        self.set_threshold(self.default_threshold())
 
     def _on_item(self, item) -> None:
         if self._syncing:
@@ -588,14 +491,6 @@ class SegmentTaskPanel(PreviewPanel):
     def commands(self) -> list[str]:
         acc = [float(x) for x in self.accepted]
         m, thr = self.method, self.threshold
-        d = f"App.getDocument({self.doc.Name!r})"
         if self.edit_object is not None:
-            ref = f"{d}.getObject({self.edit_object.Name!r})"
-            return [f"{ref}.Method = {m!r}", f"{ref}.Threshold = {thr!r}", f"{ref}.FollowProposal = False",
-                    f"{ref}.AcceptedParameters = {acc!r}", f"{d}.recompute()"]
-        return [
-            "import freecad_sketchwb.features.segment as sketchwb_segment",
-            f"sketchwb_segment.make_segment({links_code(self.doc, self.links)}, accepted={acc!r}, method={m!r}, "
-            f"threshold={thr!r}, doc={d})",
-            f"{d}.recompute()",
-        ]
+            return self.edit_commands(Method=m, Threshold=thr, FollowProposal=False, AcceptedParameters=acc)
+        return self.make_commands("segment", "make_segment", f"accepted={acc!r}, method={m!r}, threshold={thr!r}")

@@ -37,6 +37,7 @@ import FreeCADGui as Gui
 from PySide import QtCore, QtGui
 
 from .panel_base import PreviewPanel, spin_row
+from .preview import SceneOverlay, add_layer, set_coordinates, set_polylines
 
 __all__ = ["SketchStrokePanel", "StrokeOverlay", "STEPS_PER_LEVEL", "OUTPUTS"]
 
@@ -59,74 +60,42 @@ def _narrow(combo) -> None:
 SNAP_PIXELS = 10
 
 
-class StrokeOverlay:
+class StrokeOverlay(SceneOverlay):
     """Raw strokes, result segments, selected segment and split points, as Coin lines."""
 
     def __init__(self, view):
-        from pivy import coin
-
-        self.coin = coin
-        self.root = coin.SoSeparator()
-        self.root.setName("SketchwbStrokes")
-        pick = coin.SoPickStyle()
-        pick.style = coin.SoPickStyle.UNPICKABLE
-        self.root.addChild(pick)
-        self.raw = self._layer(RAW_COLOR, 1.0, lines=True)
-        self.result = self._layer(RESULT_COLOR, 3.0, lines=True)
-        self.selected = self._layer(SELECTED_COLOR, 5.0, lines=True)
-        self.points = self._layer(POINT_COLOR, 9.0, lines=False)
-        self.scene = view.getSceneGraph()
-        self.scene.addChild(self.root)
-
-    def _layer(self, color, width, lines):
-        coin = self.coin
-        sep = coin.SoSeparator()
-        col = coin.SoBaseColor()
-        col.rgb.setValue(*color)
-        style = coin.SoDrawStyle()
-        style.lineWidth = width
-        style.pointSize = width
-        coords = coin.SoCoordinate3()
-        shape = coin.SoLineSet() if lines else coin.SoPointSet()
-        for n in (col, style, coords, shape):
-            sep.addChild(n)
-        self.root.addChild(sep)
-        return coords, shape
+        super().__init__(view, "SketchwbStrokes")
+        self.raw = add_layer(self.root, RAW_COLOR, 1.0, 1.0)
+        self.result = add_layer(self.root, RESULT_COLOR, 3.0, 3.0)
+        self.selected = add_layer(self.root, SELECTED_COLOR, 5.0, 5.0)
+        self.points = add_layer(self.root, POINT_COLOR, 9.0, 9.0, lines=False)
+        self.attach()
 
     def set(self, layer, polylines) -> None:
+        """Show ``polylines`` in ``layer`` (a point layer: their points)."""
         import numpy as np
 
+        from pivy import coin
+
         coords, shape = layer
+        if isinstance(shape, coin.SoLineSet):
+            set_polylines(coords, shape, polylines)
+            return
         polylines = [p for p in polylines if len(p)]
         if not polylines:
             coords.point.setNum(0)
-            if isinstance(shape, self.coin.SoLineSet):
-                shape.numVertices.setNum(0)
-            else:
-                shape.numPoints = 0
+            shape.numPoints = 0
             return
-        P = np.vstack(polylines).tolist()
-        coords.point.setNum(len(P))
-        coords.point.setValues(0, len(P), P)
-        if isinstance(shape, self.coin.SoLineSet):
-            counts = [len(p) for p in polylines]
-            shape.numVertices.setNum(len(counts))
-            shape.numVertices.setValues(0, len(counts), counts)
-        else:
-            shape.numPoints = len(P)
-
-    def remove(self) -> None:
-        if self.scene is not None:
-            i = self.scene.findChild(self.root)
-            if i >= 0:
-                self.scene.removeChild(i)
-            self.scene = None
+        P = np.vstack(polylines)
+        set_coordinates(coords, P)
+        shape.numPoints = int(P.shape[0])
 
 
 class SketchStrokePanel(PreviewPanel):
     TITLE = "Sketch stroke"
     ICON = "sketch_stroke"
     TRANSACTION = "Sketch stroke"
+    OVERLAYS = ("recorder", "overlay")
 
     def __init__(self, doc, plane, view=None):
         from core.stroke_session import SketchSession
@@ -503,23 +472,3 @@ class SketchStrokePanel(PreviewPanel):
         if support is not None:
             where += f", attached to {support[0].Label}.{support[1]}"
         return f"OK: {where} (or Part wires)."
-
-    def close(self) -> None:
-        if self.closed:
-            return
-        rec = getattr(self, "recorder", None)
-        if rec is not None:
-            rec.remove()
-        ov = getattr(self, "overlay", None)
-        if ov is not None:
-            ov.remove()
-        super().close()
-
-    def abandon(self) -> None:
-        rec = getattr(self, "recorder", None)
-        if rec is not None:
-            rec.remove()
-        ov = getattr(self, "overlay", None)
-        if ov is not None:
-            ov.remove()
-        super().abandon()

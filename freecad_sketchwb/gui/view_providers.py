@@ -11,7 +11,7 @@ import FreeCADGui as Gui
 
 from .resources import icon_path
 
-__all__ = ["ViewProviderSketchwb", "ViewProviderSmooth", "ViewProviderFit"]
+__all__ = ["ViewProviderSketchwb", "ViewProviderLevel", "ViewProviderSmooth", "ViewProviderFit"]
 
 #: Result curves: dark blue, a little wider than FreeCAD's default edges.
 RESULT_COLOR = (0.0, 0.2, 0.7)
@@ -75,13 +75,23 @@ class ViewProviderSketchwb:
         return None
 
 
-class ViewProviderSmooth(ViewProviderSketchwb):
-    ICON = "smooth"
+class ViewProviderLevel(ViewProviderSketchwb):
+    """An object with Source, Level and Continuity, edited in the level panel :attr:`PANEL`
+    (dotted path of a :class:`.level_controls.LevelPanel` class)."""
+
+    PANEL = ""
 
     def panel(self, obj):
-        from .smooth_panel import SmoothTaskPanel
+        import importlib
 
-        return SmoothTaskPanel(obj.Source, level=obj.Level, continuity=obj.Continuity, edit_object=obj)
+        module, _, name = self.PANEL.rpartition(".")
+        cls = getattr(importlib.import_module(module), name)
+        return cls(obj.Source, level=obj.Level, continuity=obj.Continuity, edit_object=obj)
+
+
+class ViewProviderSmooth(ViewProviderLevel):
+    ICON = "smooth"
+    PANEL = "freecad_sketchwb.gui.smooth_panel.SmoothTaskPanel"
 
 
 class ViewProviderFit(ViewProviderSketchwb):

@@ -9,7 +9,7 @@ attribute, which :func:`freecad_sketchwb.features.base.new_feature` reads.
 
 from __future__ import annotations
 
-from .view_providers import ViewProviderSketchwb
+from .view_providers import ViewProviderLevel, ViewProviderSketchwb
 
 __all__ = ["ViewProviderSegment", "ViewProviderSmoothSegment", "ViewProviderRemoveKnots"]
 
@@ -30,13 +30,9 @@ class ViewProviderSegment(ViewProviderSketchwb):
                                 accepted=list(obj.AcceptedParameters), edit_object=obj)
 
 
-class ViewProviderSmoothSegment(ViewProviderSketchwb):
+class ViewProviderSmoothSegment(ViewProviderLevel):
     ICON = "smooth_segment"
-
-    def panel(self, obj):
-        from .smooth_segment_panel import SmoothSegmentTaskPanel
-
-        return SmoothSegmentTaskPanel(obj.Source, level=obj.Level, continuity=obj.Continuity, edit_object=obj)
+    PANEL = "freecad_sketchwb.gui.smooth_segment_panel.SmoothSegmentTaskPanel"
 
 
 class ViewProviderRemoveKnots(ViewProviderSketchwb):

@@ -108,6 +108,18 @@ def constraint_kinds(sk):
     return [c.Type for c in sk.Constraints]
 
 
+def _pad(doc, sketch, body=None, length: float = 10):
+    """Pad ``sketch`` by ``length`` in ``body`` (a new Body holding the sketch when None); recomputed."""
+    if body is None:
+        body = doc.addObject("PartDesign::Body", "Body")
+        body.addObject(sketch)
+    pad = body.newObject("PartDesign::Pad", "Pad")
+    pad.Profile = sketch
+    pad.Length = length
+    doc.recompute()
+    return pad
+
+
 NARROW = 260
 
 
@@ -194,12 +206,7 @@ def step_sketch_rectangle_pads(t):
     t.check(all(type(g).__name__ == "BSplineCurve" for g in sk.Geometry), "geometry is B-splines")
     t.check(constraint_kinds(sk) == ["Coincident"] * 4, f"3 join + 1 closing coincident ({constraint_kinds(sk)})")
     t.check(sk.solve() == 0, "sketch solves (solve() == 0)")
-    body = doc.addObject("PartDesign::Body", "Body")
-    body.addObject(sk)
-    pad = body.newObject("PartDesign::Pad", "Pad")
-    pad.Profile = sk
-    pad.Length = 10
-    doc.recompute()
+    pad = _pad(doc, sk)
     ok = pad.isValid() and pad.Shape.isValid() and len(pad.Shape.Solids) == 1 and pad.Shape.Volume > 0
     t.check(ok, f"the closed stroke pads to a valid solid (volume {pad.Shape.Volume:.1f})")
     Gui.SendMsgToActiveView("ViewFit")
@@ -452,12 +459,7 @@ def step_sketch_joined_strokes(t):
     t.check(kinds.count("Coincident") == n_inner + 3, f"{n_inner} joins inside strokes + 3 between them ({kinds})")
     t.check(sk.solve() == 0 and len(sk.Shape.Wires) == 1 and sk.Shape.Wires[0].isClosed(),
             "the sketch solves and is one closed wire")
-    body = doc.addObject("PartDesign::Body", "Body")
-    body.addObject(sk)
-    pad = body.newObject("PartDesign::Pad", "Pad")
-    pad.Profile = sk
-    pad.Length = 10
-    doc.recompute()
+    pad = _pad(doc, sk)
     area = shoelace_of_sketch(sk)
     ok = pad.isValid() and pad.Shape.isValid() and abs(pad.Shape.Volume / (10 * area) - 1) < 1e-3
     t.check(ok, f"the joined strokes pad: volume {pad.Shape.Volume:.1f} = 10 x shoelace area {area:.1f}")
@@ -474,11 +476,7 @@ def _base_body(doc):
     for i in range(4):
         base.addGeometry(Part.LineSegment(P[i], P[(i + 1) % 4]), False)
     base.addConstraint([Sketcher.Constraint("Coincident", i, 2, (i + 1) % 4, 1) for i in range(4)])
-    pad = body.newObject("PartDesign::Pad", "Pad")
-    pad.Profile = base
-    pad.Length = 10
-    doc.recompute()
-    return body, pad
+    return body, _pad(doc, base, body)
 
 
 def step_sketch_on_pad_face_in_body(t):

@@ -55,6 +55,17 @@ def _panel(t, cls_name):
     return mine[0]
 
 
+def _open(t, obj, sub, command, cls_name, what=None):
+    """Select ``obj.sub``, run ``command``, clear the selection; the panel it opened
+    (``what``: check that panel and one preview are up, as "<what> panel and preview opened")."""
+    t.select(obj, sub)
+    t.run_command(command)
+    if what:
+        t.check(Gui.Control.activeDialog() and t.previews() == 1, f"{what} panel and preview opened")
+    Gui.Selection.clearSelection()
+    return _panel(t, cls_name)
+
+
 def _ok_and_wait(t, panel, timeout_s=120.0):
     """OK, then the event loop until the panel has closed (a Remove knots OK
     pressed during a run commits when the run ends)."""
@@ -214,10 +225,7 @@ def step_wb_segment_ok(t):
     doc, stroke = CTX["doc"], CTX["stroke"]
     before = t.doc_state(doc)
     src = _poles(stroke)
-    t.select(stroke, "Edge1")
-    t.run_command("Sketchwb_Segment")
-    Gui.Selection.clearSelection()
-    panel = _panel(t, "SegmentTaskPanel")
+    panel = _open(t, stroke, "Edge1", "Sketchwb_Segment", "SegmentTaskPanel")
     slider, spin, lst, method = _segment_widgets(t)
     panel.set_checked(1, False)
     t.shot("wb_03_segment_removed", "Segment panel: second corner unchecked (grey cross), 2 segments drawn")
@@ -270,11 +278,7 @@ def step_wb_smooth_segment(t):
     text = t.report_text()
     t.check("sketchwb Smooth segment:" in text and "select one edge" in text and not Gui.Control.activeDialog(),
             f"two edges selected: the report says to select one ({text.strip()[-120:]!r})")
-    t.select(seg, "Edge2")
-    t.run_command("Sketchwb_SmoothSegment")
-    t.check(Gui.Control.activeDialog() and t.previews() == 1, "Smooth segment panel and preview opened")
-    Gui.Selection.clearSelection()
-    panel = _panel(t, "SmoothSegmentTaskPanel")
+    panel = _open(t, seg, "Edge2", "Sketchwb_SmoothSegment", "SmoothSegmentTaskPanel", "Smooth segment")
     slider = t.widget(QtGui.QSlider, "sketchwbSegLevelSlider")
     combo = t.widget(QtGui.QComboBox, "sketchwbSegContinuity")
     t.check([combo.itemText(i) for i in range(combo.count())] == ["C0", "C1"], "continuity C0 or C1 only")
@@ -305,9 +309,7 @@ def step_wb_smooth_segment(t):
     t.check(t.doc_state(doc) == before, "Smooth segment panel open: document unchanged")
     t.click("cancel")
     t.check(t.doc_state(doc) == before and t.previews() == 0, "Smooth segment + Cancel changed nothing")
-    t.select(seg, "Edge2")
-    t.run_command("Sketchwb_SmoothSegment")
-    Gui.Selection.clearSelection()
+    _open(t, seg, "Edge2", "Sketchwb_SmoothSegment", "SmoothSegmentTaskPanel")
     t.widget(QtGui.QSlider, "sketchwbSegLevelSlider").setValue(250)
     t.click("ok")
     ss = doc.getObject("SmoothSegment")
@@ -334,11 +336,7 @@ def step_wb_remove_knots(t):
     doc, stroke = CTX["doc"], CTX["stroke"]
     before = t.doc_state(doc)
     src = _poles(stroke)
-    t.select(stroke, "Edge1")
-    t.run_command("Sketchwb_RemoveKnots")
-    t.check(Gui.Control.activeDialog() and t.previews() == 1, "Remove knots panel and preview opened")
-    Gui.Selection.clearSelection()
-    panel = _panel(t, "RemoveKnotsTaskPanel")
+    panel = _open(t, stroke, "Edge1", "Sketchwb_RemoveKnots", "RemoveKnotsTaskPanel", "Remove knots")
     mode = t.widget(QtGui.QComboBox, "sketchwbRkMode")
     count = t.widget(QtGui.QSpinBox, "sketchwbRkCount")
     tol = t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance")
@@ -390,13 +388,11 @@ def step_wb_remove_knots(t):
     t.click("cancel")
     t.check(t.doc_state(doc) == before and t.previews() == 0, "Remove knots + Cancel changed nothing")
     # OK
-    t.select(stroke, "Edge1")
-    t.run_command("Sketchwb_RemoveKnots")
-    Gui.Selection.clearSelection()
+    panel = _open(t, stroke, "Edge1", "Sketchwb_RemoveKnots", "RemoveKnotsTaskPanel")
     m2 = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
     m2.setCurrentIndex(m2.findText("lsq"))
     t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").setValue(0.25)
-    _ok_and_wait(t, _panel(t, "RemoveKnotsTaskPanel"))  # OK while the run is pending: it commits when done
+    _ok_and_wait(t, panel)  # OK while the run is pending: it commits when done
     rk = doc.getObject("RemoveKnots")
     t.check(rk is not None and rk.isValid(), "Remove knots object created and valid")
     t.check((rk.Mode, float(rk.Tolerance), rk.Method) == ("tolerance", 0.25, "lsq"), "settings stored")
@@ -516,10 +512,7 @@ def step_wb_segment_add(t):
     doc, stroke = CTX["doc"], CTX["stroke"]
     before = t.doc_state(doc)
     S = stroke.Shape.Edge1
-    t.select(stroke, "Edge1")
-    t.run_command("Sketchwb_Segment")
-    Gui.Selection.clearSelection()
-    panel = _panel(t, "SegmentTaskPanel")
+    panel = _open(t, stroke, "Edge1", "Sketchwb_Segment", "SegmentTaskPanel")
     slider, spin, lst, method = _segment_widgets(t)
     view = Gui.ActiveDocument.ActiveView
     u0 = 0.5  # the middle of the vertical leg: no corner proposed there
@@ -590,10 +583,7 @@ def step_wb_remove_knots_slow(t):
     for case in ("ok-while-computing", "ok-after-result"):
         before = t.doc_state(doc)
         rk_mod.clear_cache()
-        t.select(stroke, "Edge1")
-        t.run_command("Sketchwb_RemoveKnots")
-        Gui.Selection.clearSelection()
-        panel = _panel(t, "RemoveKnotsTaskPanel")
+        panel = _open(t, stroke, "Edge1", "Sketchwb_RemoveKnots", "RemoveKnotsTaskPanel")
         panel.wait_idle()
         busy = t.widget(QtGui.QProgressBar, "sketchwbRkBusy")
         busy_text = t.widget(QtGui.QLabel, "sketchwbRkBusyText")
@@ -668,11 +658,16 @@ def step_wb_old_document(t):
                 type(vp).__name__ == f"ViewProvider{n}", f"old document: {n} has its view provider ({type(vp).__name__})")
         doc.getObject(n).touch()
     doc.recompute()
-    for n in names:
+    # the exact operations give the saved geometry; Remove knots may improve between
+    # versions, so it is checked for its count (the headless test compares it with a new object)
+    for n in ("Segment", "SmoothSegment"):
         got = [tuple(map(tuple, e.Curve.getPoles())) for e in doc.getObject(n).Shape.Edges]
         same = len(got) == len(saved[n]) and all(abs(x - y) < 1e-9 for a, b in zip(got, saved[n])
                                                  for p, q in zip(a, b) for x, y in zip(p, q))
         t.check(same, f"old document: {n} recomputes to the geometry saved with it")
+    rk = doc.getObject("RemoveKnots")
+    t.check(rk.isValid() and len(rk.Shape.Edge1.Curve.getPoles()) == len(saved["RemoveKnots"][0]),
+            f"old document: RemoveKnots recomputes, {len(saved['RemoveKnots'][0])} poles as saved")
     App.closeDocument(doc.Name)
     t.process(3)
 

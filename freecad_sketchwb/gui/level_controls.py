@@ -1,0 +1,183 @@
+"""A slider and a spin box over one real value, and the level panels built on them.
+
+:class:`LinkedSlider` keeps a ``QSlider`` (integer positions, ``steps`` a unit)
+and a ``QDoubleSpinBox`` on the same value: moving one moves the other and
+calls ``on_change`` once; setting the value from code calls nothing.
+
+:class:`LevelPanel` is the task panel of the smoothing commands (Smooth,
+Smooth segment): a slider over the real levels ``0 .. finest`` in steps of
+``1 / STEPS_PER_LEVEL``, a continuity combo box, a result line and a
+deviation line computed once the slider rests (:data:`DEVIATION_DELAY_MS`).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Sequence
+
+from PySide import QtCore, QtGui
+
+from .panel_base import PreviewPanel, add_label, combo_row, debounce, select_text, spin_row
+
+__all__ = ["LinkedSlider", "LevelPanel", "STEPS_PER_LEVEL", "DEVIATION_DELAY_MS"]
+
+STEPS_PER_LEVEL = 100
+DEVIATION_DELAY_MS = 250
+
+
+class LinkedSlider:
+    """A slider (``title`` above it) and a spin box (``label`` before it) over
+    ``0 .. maximum``, added to ``layout``."""
+
+    def __init__(self, layout, title: str, label: str, maximum: float, steps: int, *, slider_name: str,
+                 spin_name: str, decimals: int, spin_step: float, page_step: int, ticks: bool = False,
+                 tooltip: str | None = None, on_change: Callable[[], None] | None = None):
+        self.maximum = float(maximum)
+        self.steps = int(steps)
+        self.on_change = on_change
+        self._syncing = False
+        self.slider = QtGui.QSlider(QtCore.Qt.Horizontal)
+        self.slider.setObjectName(slider_name)
+        self.slider.setRange(0, int(round(self.maximum * self.steps)))
+        self.slider.setSingleStep(5)
+        self.slider.setPageStep(page_step)
+        if ticks:
+            self.slider.setTickInterval(page_step)
+            self.slider.setTickPosition(QtGui.QSlider.TicksBelow)
+        if tooltip:
+            self.slider.setToolTip(tooltip)
+        layout.addWidget(QtGui.QLabel(title))
+        layout.addWidget(self.slider)
+        self.spin = QtGui.QDoubleSpinBox()
+        self.spin.setObjectName(spin_name)
+        self.spin.setRange(0.0, self.maximum)
+        self.spin.setDecimals(decimals)
+        self.spin.setSingleStep(spin_step)
+        layout.addLayout(spin_row(label, self.spin))
+        self.slider.valueChanged.connect(self._on_slider)
+        self.spin.valueChanged.connect(self._on_spin)
+
+    @property
+    def value(self) -> float:
+        return round(float(self.spin.value()), 6)
+
+    def set_value(self, value: float) -> None:
+        """Move both widgets to ``value`` (clipped to the range); ``on_change`` is not called."""
+        v = min(max(float(value), 0.0), self.maximum)
+        self._syncing = True
+        self.spin.setValue(v)
+        self.slider.setValue(int(round(v * self.steps)))
+        self._syncing = False
+
+    def _on_slider(self, position: int) -> None:
+        if self._syncing:
+            return
+        self._syncing = True
+        self.spin.setValue(position / self.steps)
+        self._syncing = False
+        self._changed()
+
+    def _on_spin(self, value: float) -> None:
+        if self._syncing:
+            return
+        self._syncing = True
+        self.slider.setValue(int(round(value * self.steps)))
+        self._syncing = False
+        self._changed()
+
+    def _changed(self) -> None:
+        if self.on_change is not None:
+            self.on_change()
+
+
+class LevelPanel(PreviewPanel):
+    """Base of the level panels.  A subclass defines :meth:`make_session` (the
+    model, built before anything is shown: a bad selection raises there),
+    ``_build(level, continuity)`` (its source label, then
+    :meth:`add_level_controls` and :meth:`start`), :meth:`compute` (calling
+    :meth:`deviation_pending` at the end) and :meth:`deviation_text` (the line
+    shown once the slider rests)."""
+
+    #: Point markers in the preview, which is then drawn over the source edge.
+    MARKERS = False
+
+    def __init__(self, links: Sequence[tuple[Any, Sequence[str]]], level: float | None = None,
+                 continuity: str | None = None, edit_object=None):
+        self.links = [(o, tuple(s)) for o, s in links]
+        self.session = self.make_session(self.links)
+        super().__init__(self.links[0][0].Document, edit_object, markers=self.MARKERS)
+        if self.MARKERS:
+            from .segment_panel import draw_on_top
+
+            draw_on_top(self.preview.root)
+        try:
+            self._build(level, continuity)
+        except BaseException:
+            self.abandon()
+            raise
+
+    def make_session(self, links):  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def add_level_controls(self, finest: int, title: str, names: tuple[str, str, str], continuities: Sequence[str],
+                           continuity_label: str, continuity_tooltip: str, tooltip: str | None = None) -> None:
+        """The level slider and spin box over ``0 .. finest``, the continuity combo
+        (``names``: their object names), the result and deviation labels."""
+        self.last_step_ms = float("nan")
+        self.level_control = LinkedSlider(
+            self.layout, title, "Level:", float(finest), STEPS_PER_LEVEL, slider_name=names[0], spin_name=names[1],
+            decimals=2, spin_step=0.05, page_step=STEPS_PER_LEVEL, ticks=True, tooltip=tooltip,
+            on_change=self.refresh)
+        self.slider, self.spin = self.level_control.slider, self.level_control.spin
+        self.combo = combo_row(self.layout, continuity_label, names[2], continuities, continuity_tooltip)
+        self.result_label = add_label(self.layout)
+        self.deviation_label = add_label(self.layout)
+        self.finish_layout()
+        self._deviation_timer = debounce(self.form, DEVIATION_DELAY_MS, self._update_deviation)
+
+    def start(self, level: float, continuity: str | None, default_continuity: str) -> None:
+        """Select the continuity, connect the combo box, show ``level``."""
+        select_text(self.combo, continuity, default_continuity)
+        self.combo.currentIndexChanged.connect(lambda _i: self.refresh())
+        self.set_level(level)
+
+    # ----------------------------------------------------------- inputs
+    @property
+    def level(self) -> float:
+        return self.level_control.value
+
+    @property
+    def continuity(self) -> str:
+        return str(self.combo.currentText())
+
+    def set_level(self, level: float) -> None:
+        """Move the slider (and spin box) to ``level``; the preview follows."""
+        self.level_control.set_value(level)
+        self.refresh()
+
+    def set_continuity(self, continuity: str) -> None:
+        self.combo.setCurrentIndex(self.combo.findText(continuity))
+
+    # ----------------------------------------------------------- deviation
+    def deviation_pending(self, what: str) -> None:
+        """Say the deviation from ``what`` follows; compute it once the slider rests."""
+        self.deviation_label.setText(f"Deviation from {what}: ...")
+        self._deviation_timer.start()
+
+    def deviation_text(self) -> str:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _update_deviation(self) -> None:
+        if self.closed or not self.valid:
+            return
+        from core.bspline import CurveError
+
+        try:
+            text = self.deviation_text()
+        except CurveError as err:
+            self.deviation_label.setText(str(err))
+            return
+        self.deviation_label.setText(text)
+
+    def close(self) -> None:
+        self._deviation_timer.stop()
+        super().close()
