@@ -357,6 +357,18 @@ def _setup(f, a, b, n_interior, knots, df, d2f) -> tuple[Function, np.ndarray]:
     return F, start_knots(F.a, F.b, n_interior, knots)
 
 
+def _convex_start(f, a, b, n_interior, knots, df, method: str, max_iter: Optional[int]):
+    """The common start of the convex iterations: the function, start knots,
+    iteration cap, the quarter-point lines and a history holding the start."""
+    F, u = _setup(f, a, b, n_interior, knots, df, None)
+    _require_convex(F, method)
+    cap = MAX_ITER[method] if max_iter is None else int(max_iter)
+    hist = _History()
+    lines = quarter_lines(F, u)
+    hist.add(u, _lines_error(F, u, lines, True), math.nan)
+    return F, u, cap, hist, lines
+
+
 def ks_knots(
     f: Func,
     a: float,
@@ -419,13 +431,8 @@ def ks_knots(
     >>> [round(float(k), 6) for k in r.knots]
     [0.0, 0.383139, 0.706924, 1.0]
     """
-    F, u = _setup(f, a, b, n_interior, knots, df, None)
-    _require_convex(F, "ks")
-    max_iter = MAX_ITER["ks"] if max_iter is None else int(max_iter)
+    F, u, max_iter, hist, lines = _convex_start(f, a, b, n_interior, knots, df, "ks", max_iter)
     L = F.b - F.a
-    hist = _History()
-    lines = quarter_lines(F, u)
-    hist.add(u, _lines_error(F, u, lines, True), math.nan)
     converged = False
     it = 0
     note = ""
@@ -494,13 +501,8 @@ def hamideh_knots(
     Parameters are those of :func:`ks_knots` (``max_iter`` default 20000);
     ``record_error=False`` skips computing ``E(u^k)`` at every step.
     """
-    F, u = _setup(f, a, b, n_interior, knots, None, None)
-    _require_convex(F, "hamideh")
-    max_iter = MAX_ITER["hamideh"] if max_iter is None else int(max_iter)
+    F, u, max_iter, hist, lines = _convex_start(f, a, b, n_interior, knots, None, "hamideh", max_iter)
     L = F.b - F.a
-    hist = _History()
-    lines = quarter_lines(F, u)
-    hist.add(u, _lines_error(F, u, lines, True), math.nan)
     converged = False
     it = 0
     values = None

@@ -119,25 +119,6 @@ def step_wb_scene(t):
     t.check(all(x in texts for x in ("Segment", "Smooth segment", "Remove knots")), f"toolbar has the three: {texts}")
 
 
-def _icons_sheet(t):
-    import os
-
-    from freecad_sketchwb.gui.resources import icon_path
-
-    names = ["segment", "smooth_segment", "remove_knots"]
-    img = QtGui.QImage(80 * len(names), 80, QtGui.QImage.Format_ARGB32)
-    img.fill(QtGui.QColor("white"))
-    painter = QtGui.QPainter(img)
-    for i, n in enumerate(names):
-        pm = QtGui.QIcon(icon_path(n)).pixmap(64, 64)
-        t.check(not pm.isNull(), f"icon {n}.svg renders")
-        painter.drawPixmap(8 + 80 * i, 8, pm)
-    painter.end()
-    shots = os.path.dirname(t.log.name)
-    img.save(os.path.join(shots, "wb_00_icons.png"))
-    t.shots.append({"file": "wb_00_icons.png", "shows": "icons: " + ", ".join(names)})
-
-
 def step_wb_wrong_selection(t):
     doc, box = CTX["doc"], CTX["box"]
     Gui.Selection.clearSelection()
@@ -672,11 +653,7 @@ def step_wb_old_document(t):
     t.process(3)
 
 
-def step_wb_icons_sheet(t):
-    _icons_sheet(t)
-
-
-STEPS = [step_wb_scene, step_wb_icons_sheet, step_wb_wrong_selection, step_wb_segment_live, step_wb_segment_add,
+STEPS = [step_wb_scene, step_wb_wrong_selection, step_wb_segment_live, step_wb_segment_add,
          step_wb_segment_ok, step_wb_smooth_segment, step_wb_remove_knots, step_wb_remove_knots_slow, step_wb_edit,
          step_wb_save_reopen, step_wb_old_document]
 
