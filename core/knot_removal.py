@@ -466,7 +466,7 @@ class _Context:
     original: BSplineCurve
     fitter: _Fitter | None
     end_order: int
-    checker: "_Checker | None" = None
+    checker: "_Checker"
 
 
 def _standard_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurve | None:
@@ -477,12 +477,24 @@ def _standard_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCur
     return st.curve
 
 
+def _without(knots: np.ndarray, u: float) -> np.ndarray:
+    """``knots`` with one copy (the last) of the interior knot ``u`` removed."""
+    t = np.asarray(knots)
+    return np.delete(t, int(np.searchsorted(t, u, side="right") - 1))
+
+
+def _closest(checker: "_Checker", curves: list[BSplineCurve]) -> BSplineCurve | None:
+    """The curve with the smallest :meth:`_Checker.deviation` (no tolerance:
+    the smaller of the parametric and the geometric estimate)."""
+    if not curves:
+        return None
+    return min(curves, key=lambda c: checker.deviation(c, None))
+
+
 def _lsq_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurve | None:
     if ctx.fitter is None:
         return None
-    t = np.array(current.knots)
-    i = int(np.searchsorted(t, u, side="right") - 1)
-    return ctx.fitter.fit(np.delete(t, i))
+    return ctx.fitter.fit(_without(current.knots, u))
 
 
 def _optimal_function():
@@ -522,38 +534,23 @@ def _optimal_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurv
         return None
     if res is None or res.knots.size != current.knots.size - 1:
         return None
-    cands = []
-    if ctx.end_order == 0 and np.all(np.isfinite(res.integrated.poles)):
-        cands.append(res.integrated)
-    t = np.array(current.knots)
-    kept = np.delete(t, int(np.searchsorted(t, u, side="right") - 1))
-    chk = ctx.checker or _Checker(ctx.original)
+    def finite(make, knots) -> BSplineCurve | None:
+        try:
+            out = make(knots)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        return out if out is not None and np.all(np.isfinite(out.poles)) else None
 
-    def closeness(c: BSplineCurve) -> float:
-        return min(chk.parametric(c), chk.geometric(c))
+    def scored(c: BSplineCurve | None) -> list:
+        return [] if c is None else [(ctx.checker.deviation(c, None), c)]
 
     # the L2 fits on both knot vectors; the minimax polish on the better one only
-    fits = []
-    for knots in (res.knots, kept):
-        try:
-            out = ctx.fitter.fit(knots)
-        except (ValueError, np.linalg.LinAlgError):
-            out = None
-        if out is not None and np.all(np.isfinite(out.poles)):
-            fits.append((closeness(out), out))
-    if fits:
-        e_fit, best_fit = min(fits, key=lambda f: f[0])
-        try:
-            mm = ctx.fitter.minimax(best_fit.knots)
-        except (ValueError, np.linalg.LinAlgError):
-            mm = None
-        fits.append((e_fit, best_fit))
-        if mm is not None and np.all(np.isfinite(mm.poles)):
-            fits.append((closeness(mm), mm))
-    fits += [(closeness(c), c) for c in cands]
-    if not fits:
-        return None
-    return min(fits, key=lambda f: f[0])[1]
+    cands = [sc for k in (res.knots, _without(current.knots, u)) for sc in scored(finite(ctx.fitter.fit, k))]
+    if cands:
+        cands += scored(finite(ctx.fitter.minimax, min(cands, key=lambda sc: sc[0])[1].knots))
+    if ctx.end_order == 0 and np.all(np.isfinite(res.integrated.poles)):
+        cands += scored(res.integrated)
+    return min(cands, key=lambda sc: sc[0])[1] if cands else None
 
 
 #: The removal steps by name.  ``"optimal"`` calls
@@ -905,10 +902,9 @@ def _batches(current: BSplineCurve, ctx: _Context, checker: _Checker, limit: flo
             break
         B = min(B, vals.size)
         take = vals[:B]
-        t = np.array(current.knots)
+        t = current.knots
         for u in take:
-            i = int(np.searchsorted(t, u, side="right") - 1)
-            t = np.delete(t, i)
+            t = _without(t, u)
         out = ctx.fitter.fit(t)
         dev = np.inf if out is None else checker.deviation(out, limit)
         if dev <= limit:

@@ -633,7 +633,8 @@ def remove_knot_optimal(
       the maximum distance at equal parameters (Lawson's iteration,
       :func:`core.knot_removal.minimax_refit`);
     * ``"best"`` (default) - the closest of the three (of the last two for C1),
-      by the maximum distance at dense samples.
+      by the distance the knot removal ranks with (the smaller of the
+      parametric and the two-sided distance, estimated from dense samples).
 
     Double integration fixes ``S`` from ``S''`` and two end points, so the
     L1 error of ``S''`` reaches ``S`` magnified by up to ``(b - a)^2 / 8``
@@ -651,7 +652,7 @@ def remove_knot_optimal(
     CurveError
         For an unknown ``poles`` rule, or ``"integrate"`` with C1 ends.
     """
-    from .knot_removal import _end_order, lsq_refit, minimax_refit
+    from .knot_removal import _Checker, _closest, _end_order, lsq_refit, minimax_refit
 
     rule = str(poles).strip().lower()
     if rule not in POLE_RULES:
@@ -673,10 +674,4 @@ def remove_knot_optimal(
     except CurveError:
         if not cands:
             return None
-    if len(cands) == 1:
-        return cands[0]
-    a, b = curve.domain
-    x = np.unique(np.concatenate([np.linspace(a, b, 64 * (curve.n_poles + 1)), curve.knots]))
-    Y = curve(x)
-    errs = [float(np.max(np.linalg.norm(c(x) - Y, axis=1))) for c in cands]
-    return cands[int(np.argmin(errs))]
+    return cands[0] if len(cands) == 1 else _closest(_Checker(curve), cands)
