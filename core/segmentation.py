@@ -136,6 +136,7 @@ __all__ = [
     "DEFAULT_METHOD",
     "segment",
     "segment_stroke",
+    "plane_coordinates",
     "stroke_level",
     "drop_spikes",
     "relative_speed",
@@ -288,6 +289,38 @@ def _check_curve(curve: BSplineCurve) -> None:
         raise CurveError(f"segmentation takes a BSplineCurve, got {type(curve).__name__}")
     if curve.dim != 2:
         raise CurveError(f"segmentation works on plane curves; this curve has {curve.dim} coordinates")
+
+
+#: A 3-D curve is plane when its poles leave their best plane by at most this fraction of its size.
+PLANE_REL_TOL = 1e-9
+
+
+def plane_coordinates(curve: BSplineCurve, rel_tol: float = PLANE_REL_TOL) -> BSplineCurve:
+    """``curve`` in coordinates of its own plane (2-D poles), by a rigid map.
+
+    Curvature, distances and parameters are unchanged, so the feature points
+    of the result are those of ``curve``.  A 2-D curve is returned as is.
+    The plane is the least-squares plane of the poles (SVD); the curve lies in
+    it when every pole does (convex hull).
+
+    Raises
+    ------
+    CurveError
+        The poles leave the plane by more than ``rel_tol`` of the extent.
+    """
+    if curve.dim == 2:
+        return curve
+    P = np.asarray(curve.poles, dtype=float)
+    centre = P.mean(axis=0)
+    _, _, vt = np.linalg.svd(P - centre, full_matrices=True)
+    off = float(np.abs((P - centre) @ vt[2]).max())
+    extent = float(np.ptp(P, axis=0).max()) or 1.0
+    if off > rel_tol * extent:
+        raise CurveError(
+            f"segmentation works on plane curves; this curve leaves its best plane by {off:.3g} "
+            f"({off / extent:.2g} of its size)"
+        )
+    return BSplineCurve(curve.degree, curve.knots, np.array((P - centre) @ vt[:2].T), curve.weights)
 
 
 def _grid(curve: BSplineCurve, n: int = GRAPH_SAMPLES) -> np.ndarray:

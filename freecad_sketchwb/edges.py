@@ -408,24 +408,6 @@ class SegmentedEdge:
     edges: list
 
 
-def _plane_curve(curve: BSplineCurve, rel_tol: float = 1e-9) -> BSplineCurve:
-    """The curve in coordinates of its own plane (a rigid map: curvature,
-    distances and parameters unchanged); a clear error when it has no plane."""
-    if curve.dim == 2:
-        return curve
-    P = np.asarray(curve.poles, dtype=float)
-    centre = P.mean(axis=0)
-    _, sv, vt = np.linalg.svd(P - centre, full_matrices=True)
-    off = np.abs((P - centre) @ vt[2]).max()
-    extent = float(np.ptp(P, axis=0).max()) or 1.0
-    if off > rel_tol * extent:
-        raise CurveError(
-            f"segmentation works on plane curves; this edge leaves its best plane by {off:.3g} "
-            f"({off / extent:.2g} of its size)"
-        )
-    return BSplineCurve(curve.degree, curve.knots, (P - centre) @ vt[:2].T, curve.weights)
-
-
 def segment_edge(edge: Any, approx_tol: float | None = None, **options: Any) -> SegmentedEdge:
     """Find the feature points of a plane edge (thesis 4.6) and split it there.
 
@@ -443,8 +425,9 @@ def segment_edge(edge: Any, approx_tol: float | None = None, **options: Any) -> 
         the pieces, in the caller's type.
     """
     segment = _core_function("segmentation", "segment", "segmentation")
+    plane_coordinates = _core_function("segmentation", "plane_coordinates", "segmentation")
     curve = edge_to_curve(edge, approx_tol)
-    out = segment(_plane_curve(curve), **options)
+    out = segment(plane_coordinates(curve), **options)
     params = getattr(out, "params", out)
     try:
         u = np.sort(np.asarray(params, dtype=float).ravel())

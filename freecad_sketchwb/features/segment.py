@@ -45,41 +45,16 @@ from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
 from .base import add_enum_property, add_property, display_points, link_value, new_feature, normalise_links
 
 __all__ = ["make_segment", "SegmentFeature", "SegmentSession", "plane_curve", "segment_curve", "split_shape",
-           "METHODS", "PLANE_REL_TOL"]
+           "METHODS"]
 
 METHODS = ("multiscale", "thesis")
-#: A 3-D curve is plane when its poles leave their best plane by at most this fraction of its size.
-PLANE_REL_TOL = 1e-9
 
 
 def plane_curve(curve):
-    """``curve`` in coordinates of its own plane (2-D poles), by a rigid map.
+    """``curve`` in coordinates of its own plane: :func:`core.segmentation.plane_coordinates`."""
+    from core.segmentation import plane_coordinates
 
-    A 2-D curve is returned as is.  The plane is the least-squares plane of
-    the poles (SVD); the curve lies in it when every pole does (convex hull).
-
-    Raises
-    ------
-    CurveError
-        The poles leave the plane by more than :data:`PLANE_REL_TOL` of the extent.
-    """
-    import numpy as np
-
-    from core.bspline import BSplineCurve, CurveError
-
-    if curve.dim == 2:
-        return curve
-    P = np.asarray(curve.poles, dtype=float)
-    centre = P.mean(axis=0)
-    _, _, vt = np.linalg.svd(P - centre, full_matrices=True)
-    off = float(np.abs((P - centre) @ vt[2]).max())
-    extent = float(np.ptp(P, axis=0).max()) or 1.0
-    if off > PLANE_REL_TOL * extent:
-        raise CurveError(
-            f"segmentation works on plane curves; this curve leaves its best plane by {off:.3g} mm "
-            f"({off / extent:.2g} of its size)"
-        )
-    return BSplineCurve(curve.degree, curve.knots, np.array((P - centre) @ vt[:2].T), curve.weights)
+    return plane_coordinates(curve)
 
 
 def _method(method: str) -> str:

@@ -31,6 +31,7 @@ from core.segmentation import (
     baseline_level,
     curvature_sign_changes,
     drop_spikes,
+    plane_coordinates,
     segment,
     segment_stroke,
     thesis_threshold,
@@ -417,3 +418,22 @@ def test_real_strokes_corner_counts(shared_data):
             circles.append(k)
     assert np.mean(hits) >= 0.9
     assert np.mean(np.array(circles) == 0) >= 0.97
+
+
+def test_plane_coordinates_is_a_rigid_map_and_refuses_space_curves():
+    rng = np.random.default_rng(4)
+    P2 = rng.normal(size=(7, 2))
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))  # a random rotation (or reflection) of space
+    P3 = np.c_[P2, np.zeros(7)] @ Q.T + np.array([1.0, -2.0, 3.0])
+    c3 = BSplineCurve(3, uniform_knots(4), P3)
+    p = plane_coordinates(c3)
+    assert p.dim == 2 and np.array_equal(p.knots, c3.knots)
+    # pairwise distances of the poles (hence of every curve point) are kept
+    d3 = np.linalg.norm(P3[:, None] - P3[None], axis=-1)
+    d2 = np.linalg.norm(p.poles[:, None] - p.poles[None], axis=-1)
+    assert np.allclose(d2, d3, atol=1e-12)
+    flat = BSplineCurve(3, uniform_knots(4), P2)
+    assert plane_coordinates(flat) is flat
+    bent = BSplineCurve(3, uniform_knots(4), P3 + np.r_[0, 0, 1e-3, 0, 0, 0, 0][:, None] * Q[:, 2])
+    with pytest.raises(CurveError, match="plane curves; this curve leaves its best plane"):
+        plane_coordinates(bent)
