@@ -2,9 +2,10 @@
 #
 # FreeCAD executes this file with exec() in a namespace of its own: names
 # defined at its top level are not visible inside the methods below, so each
-# method imports what it needs.  Start-up stays cheap: the command modules
-# are imported in Initialize (when the workbench is first activated), numpy,
-# scipy and the core only when a command runs.
+# method imports what it needs.  Start-up stays cheap: the commands
+# (freecad_sketchwb.gui.commands) are imported in Initialize, when the
+# workbench is first activated; numpy, scipy and the core only when a command
+# runs.
 import FreeCADGui
 
 
@@ -23,17 +24,17 @@ class SketchwbWorkbench(FreeCADGui.Workbench):
         self.__class__.Icon = os.path.join(root, "icons", "workbench.svg")
 
     def Initialize(self):
-        from freecad_sketchwb.gui import commands
+        from freecad_sketchwb.gui.commands import register_commands
 
-        names = commands.register_commands()
+        names = register_commands()
         self.appendToolbar("Sketchwb", names)
         self.appendMenu("Sketchwb", names)
 
     def ContextMenu(self, recipient):
         if recipient == "View":
-            from freecad_sketchwb.gui import commands
+            from freecad_sketchwb.gui.commands import COMMAND_NAMES
 
-            self.appendContextMenu("Sketchwb", [n for n in commands.TOOLBAR_ORDER if n in commands.all_commands()])
+            self.appendContextMenu("Sketchwb", list(COMMAND_NAMES))
 
     def Activated(self):
         pass

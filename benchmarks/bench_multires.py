@@ -1,4 +1,4 @@
-"""Benchmark of the multiresolution engine (issue 2): prints tables, asserts nothing.
+"""Benchmark of the multiresolution engine: prints tables, asserts nothing.
 
 Run from the checkout::
 
@@ -16,9 +16,9 @@ Four tables:
 2. One slider step on a ``2**10 + 3``-pole curve: a new real level ``L`` with
    C1 ends and the curve evaluated at 1000 display points, by the API
    (``mr.curve(L, "C1")(u)``), by a precomputed design matrix times the
-   fractional poles, and by :class:`core.slider.LevelSlider` where present.
+   fractional poles, and by :class:`sketchwb_core.slider.LevelSlider` where present.
    Target: under 1 ms (the thesis's MATLAB system promised over 10 Hz).
-3. Fitting 10**3, 10**4, 10**5 noisy points (:func:`core.fitting.fit_stroke`)
+3. Fitting 10**3, 10**4, 10**5 noisy points (:func:`sketchwb_core.fitting.fit_stroke`)
    beside OpenCASCADE's ``GeomAPI_PointsToBSpline`` (what build123d's
    ``Edge.make_spline_approx`` and FreeCAD's ``BSplineCurve.approximate`` call)
    given our fit's maximum point-to-curve distance as ``Tol3D``.  OCC runs in a
@@ -54,11 +54,11 @@ for p in (str(ROOT), str(HERE)):
 
 from _timing import fmt_ratio, fmt_time, median_time, print_table, time_once  # noqa: E402
 
-from core import filterbank as fb  # noqa: E402
-from core.bspline import BSplineCurve, uniform_knots  # noqa: E402
-from core.deviation import parametric_deviation, point_to_curve_distances  # noqa: E402
-from core.fitting import fit_stroke  # noqa: E402
-from core.multires import Multiresolution  # noqa: E402
+from sketchwb_core import filterbank as fb  # noqa: E402
+from sketchwb_core.bspline import BSplineCurve, uniform_knots  # noqa: E402
+from sketchwb_core.distance_estimate import estimate_parametric_distance, estimate_point_distances  # noqa: E402
+from sketchwb_core.fitting import fit_stroke  # noqa: E402
+from sketchwb_core.multires import Multiresolution  # noqa: E402
 
 #: Section titles; tests/test_benchmarks_run.py checks that each is printed.
 TITLES = {
@@ -108,7 +108,7 @@ def _fb_caches():
 
 
 def clear_filterbank_caches(keep_reference: bool = True) -> None:
-    """Empty the per-level matrix caches of core.filterbank (lru_cache'd functions).
+    """Empty the per-level matrix caches of sketchwb_core.filterbank (lru_cache'd functions).
 
     With ``keep_reference`` the one-off reference-level computation stays cached.
     """
@@ -250,14 +250,14 @@ def bench_slider(sweep: int, passes: int) -> None:
     t_frac, _ = _sweep_median(lambda L: mr.fractional_poles(L, cont), Ls, passes)
     t_curve, _ = _sweep_median(lambda L: mr.curve(L, cont), Ls, passes)
 
-    extra = "core.slider.LevelSlider: not present"
-    if importlib.util.find_spec("core.slider") is not None:
-        from core.slider import LevelSlider
+    extra = "sketchwb_core.slider.LevelSlider: not present"
+    if importlib.util.find_spec("sketchwb_core.slider") is not None:
+        from sketchwb_core.slider import LevelSlider
 
         sl = LevelSlider(mr, DISPLAY_POINTS, cont)
         for L in Ls:
             sl.points(L)
-        row("core.slider.LevelSlider.points(L), levels visited", sl.points, passes, api)
+        row("sketchwb_core.slider.LevelSlider.points(L), levels visited", sl.points, passes, api)
         row(
             "LevelSlider, first visit (C1 poles of 2 levels solved)",
             lambda L: LevelSlider(_fresh(mr), DISPLAY_POINTS, cont).points(L),
@@ -338,7 +338,7 @@ def _occ_columns(X: np.ndarray, tol: float, t_ours: float, timeout: float, deg: 
     """The OCC cells of one row, and whether it timed out."""
     occ = run_occ(X, tol, timeout, *deg)
     if occ["status"] == "ok":
-        d_occ = float(point_to_curve_distances(X, occ["curve"]).max())
+        d_occ = float(estimate_point_distances(X, occ["curve"]).max())
         cells = [
             fmt_time(occ["seconds"]),
             f"{occ['curve'].n_poles} (deg {occ['degree']})",
@@ -361,7 +361,7 @@ def bench_fitting(
         X = noisy_points(N)
         t = median_time(lambda: fit_stroke(X), min_runs=3, budget=budget)
         fit = fit_stroke(X)
-        d_ours = float(point_to_curve_distances(X, fit.curve).max())
+        d_ours = float(estimate_point_distances(X, fit.curve).max())
         row = [
             N,
             f"{fit.curve.n_poles} (L{fit.level})",
@@ -383,7 +383,7 @@ def bench_fitting(
         f"points: a plane curve about 130 mm long plus Gaussian noise, sigma = {NOISE_SIGMA} mm, "
         f"seed {SEED}.",
         "ours: fit_stroke(points) at its default level (2^j <= N/4), median of repeats; max dist = largest "
-        "point-to-curve distance (dense polyline projection, core.deviation).",
+        "point-to-curve distance (dense polyline projection, sketchwb_core.distance_estimate).",
         "max resid = our largest residual at the fit's own (chord-length) parameters.",
         f"OCC: GeomAPI_PointsToBSpline(points, DegMin={deg[0]}, DegMax={deg[1]}, GeomAbs_C2, "
         "Tol3D = our max dist), one run in a subprocess (time of that call only); its max dist measured "
@@ -423,7 +423,7 @@ def bench_smoothing(levels: list[int], budget: float) -> None:
         t_user = median_time(lambda: user_way(crv, L), budget=budget)
         ours = BSplineCurve.construct_fast(3, uniform_knots(2**L), mr.poles(L, "C0"))
         theirs = user_way(crv, L)
-        diff = parametric_deviation(ours, theirs)
+        diff = estimate_parametric_distance(ours, theirs)
         end_err = float(np.abs(theirs.poles[[0, -1]] - crv.poles[[0, -1]]).max())
         rows.append(
             [

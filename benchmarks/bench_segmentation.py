@@ -1,4 +1,4 @@
-"""Benchmark of the multi-level segmentation (issue 4): prints tables, asserts nothing.
+"""Benchmark of the multi-level segmentation: prints tables, asserts nothing.
 
 Run from the checkout::
 
@@ -15,15 +15,15 @@ Tables:
    share of strokes whose number of proposed points equals that count (all or
    nothing), per class and overall, for every method side by side:
 
-   * ``multiscale``: the default of :mod:`core.segmentation` (pen speed used);
+   * ``multiscale``: the default of :mod:`sketchwb_core.segmentation` (pen speed used);
    * ``multiscale geom``: the same without the pen times (geometry only);
    * ``thesis``: the literal rule of thesis 4.6, tr = (1 - d_m) / max(c, 1)
      (the lower end of the thesis's interval), on the same filtered curve;
    * ``thesis hi``: tr = (1 + d_m) / max(c, 1), the upper end of the interval;
    * ``thesis 1-dm``: tr = 1 - d_m whatever c (the c = 1 formula for all);
    * ``thesis fitdef``: the thesis rule on a stroke fitted at
-     :func:`core.fitting.default_level` (about four samples a span) instead
-     of :func:`core.segmentation.stroke_level`;
+     :func:`sketchwb_core.fitting.default_level` (about four samples a span) instead
+     of :func:`sketchwb_core.segmentation.stroke_level`;
    * ``ShortStraw``: the corner finder of A. Wolin, B. Eoff, T. Hammond,
      "ShortStraw: a simple and effective corner finder for polylines", SBIM
      2008, implemented here from the paper (resampling at 1/40 of the bounding
@@ -58,11 +58,11 @@ for p in (str(ROOT), str(HERE), str(ROOT / "tests" / "core")):
 
 from _timing import fmt_time, median_time, print_table  # noqa: E402
 
-from core.fitting import default_level, fit_stroke  # noqa: E402
-from core.segmentation import segment, segment_stroke, thesis_threshold  # noqa: E402
-from core.segmentation import _local_maxima  # noqa: E402
-from core.smoothing import tremor_filter  # noqa: E402
-from core.segmentation import stroke_level  # noqa: E402
+from sketchwb_core.fitting import default_level, fit_stroke  # noqa: E402
+from sketchwb_core.segmentation import segment, segment_stroke, thesis_threshold  # noqa: E402
+from sketchwb_core.segmentation import local_maxima  # noqa: E402
+from sketchwb_core.smoothing import tremor_filter  # noqa: E402
+from sketchwb_core.segmentation import stroke_level  # noqa: E402
 
 #: Implied interior corner counts (../shared/data/README.md).
 CORNERS = {
@@ -174,7 +174,7 @@ def shortstraw_count(points: np.ndarray) -> int:
 
 # --------------------------------------------------------------- methods
 def _thesis_variant(seg, rule: str) -> int:
-    peaks = _local_maxima(seg.graph)
+    peaks = local_maxima(seg.graph)
     if peaks.size == 0:
         return 0
     d_m = float(seg.graph[peaks].min())

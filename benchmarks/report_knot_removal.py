@@ -9,10 +9,10 @@ Run from the checkout::
 1. For every non-rational B-spline edge of the STEP/IGES files in ``DATA/cad``
    (the soapbox car body, the screw, the two machined parts, the hammer), at a
    tolerance of ``1e-4`` of the file's bounding-box diagonal: the poles kept and
-   the true deviation (:func:`core.curve_distance.curve_deviation`, the two-sided
+   the true deviation (:func:`sketchwb_core.distance_certified.certified_deviation`, the two-sided
    distance to the original curve) of
 
-   (a) the project's reduction, :func:`core.knot_removal.remove_knots` with ``auto``;
+   (a) the project's reduction, :func:`sketchwb_core.knot_removal.remove_knots` with ``auto``;
    (b) OpenCASCADE's ``Geom_BSplineCurve.RemoveKnot`` applied greedily with the
        same tolerance (one copy of any interior knot at a time, until no knot
        can be removed; each call checks its own step only, so the deviations
@@ -50,9 +50,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core.bspline import BSplineCurve  # noqa: E402
-from core.curve_distance import curve_deviation  # noqa: E402
-from core.knot_removal import available_methods, remove_knot, remove_knots  # noqa: E402
+from sketchwb_core.bspline import BSplineCurve  # noqa: E402
+from sketchwb_core.distance_certified import certified_deviation  # noqa: E402
+from sketchwb_core.knot_removal import remove_knot, remove_knots  # noqa: E402
+from sketchwb_core.optimal_knots import remove_knot_optimal  # noqa: E402
 
 FILES = [
     ("ec_soapbox-A.stp", "soapbox car body"),
@@ -183,7 +184,7 @@ def run_file(path: Path, max_edges: int | None):
         rc = remove_knots(c, tol=tol, method="standard")
         t3 = time.perf_counter()
         cb = to_core(g)
-        db = curve_deviation(c, cb).value if cb.n_poles < c.n_poles else 0.0
+        db = certified_deviation(c, cb).value if cb.n_poles < c.n_poles else 0.0
         times["a"] += t1 - t0
         times["b"] += t2 - t1
         times["c"] += t3 - t2
@@ -215,20 +216,15 @@ def random_cubic(n_inner: int, rng) -> BSplineCurve:
 
 def thesis_removal(c: BSplineCurve, u: float):
     """The thesis's optimal removal as printed (2.6): its knots, double integration."""
-    from core.curve_distance import curve_deviation
-    from core.optimal_knots import remove_knot_optimal
-
     d = remove_knot_optimal(c, u, poles="integrate")
     if d is None:
         raise ValueError("not applicable")
-    dv = curve_deviation(c, d)
+    dv = certified_deviation(c, d)
     return dv.hausdorff.value, dv.parametric.value
 
 
 def one_knot_table(n_curves: int, seed: int = 2009):
-    methods = [m for m in ("standard", "lsq", "optimal") if m in available_methods()]
-    if "optimal" in methods:
-        methods.append("thesis")
+    methods = ["standard", "lsq", "optimal", "thesis"]
     rng = np.random.default_rng(seed)
     out = {}
     for n_inner in (6, 9):
@@ -330,13 +326,10 @@ def main(argv=None) -> int:
         med = {m: float(np.median(d["errors"][m])) for m in methods}
         pmed = {m: float(np.median(d["parametric"][m])) for m in methods}
         ratio_l = float(np.median(np.array(d["errors"]["lsq"]) / np.array(d["errors"]["standard"])))
-        opt = thesis = "n/a"
-        ratio_o = ratio_t = "n/a"
-        if "optimal" in methods:
-            opt = f"{med['optimal']:.4g} / {pmed['optimal']:.4g}"
-            ratio_o = f"{float(np.median(np.array(d['errors']['optimal']) / np.array(d['errors']['standard']))):.3f}"
-            thesis = f"{med['thesis']:.4g} / {pmed['thesis']:.4g}"
-            ratio_t = f"{float(np.median(np.array(d['errors']['thesis']) / np.array(d['errors']['standard']))):.3f}"
+        opt = f"{med['optimal']:.4g} / {pmed['optimal']:.4g}"
+        ratio_o = f"{float(np.median(np.array(d['errors']['optimal']) / np.array(d['errors']['standard']))):.3f}"
+        thesis = f"{med['thesis']:.4g} / {pmed['thesis']:.4g}"
+        ratio_t = f"{float(np.median(np.array(d['errors']['thesis']) / np.array(d['errors']['standard']))):.3f}"
         trows.append([n_inner, n_curves, f"{med['standard']:.4g} / {pmed['standard']:.4g}",
                       f"{med['lsq']:.4g} / {pmed['lsq']:.4g}", opt, thesis, f"{ratio_l:.3f}", ratio_o, ratio_t,
                       " ".join(f"{m[:3]} {d['times'][m] / n_curves:.2f}" for m in methods)])

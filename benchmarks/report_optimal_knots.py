@@ -1,4 +1,4 @@
-"""Chapter 3 of the thesis, reproduced: optimal knots for its test functions (issue 5).
+"""Chapter 3 of the thesis, reproduced: optimal knots for its test functions.
 
 Run from the checkout::
 
@@ -48,10 +48,10 @@ for p in (str(ROOT), str(HERE)):
 
 from _timing import print_table  # noqa: E402
 
-from core.bspline import BSplineCurve  # noqa: E402
-from core.l1_error import best_values, quarter_lines  # noqa: E402
-from core.l1_linear import asymptotic_l1_error, hamideh_knots, ks_knots, nonconvex_knots  # noqa: E402
-from core.optimal_knots import curve_knots, curve_l1_error, integrate_twice, optimal_cubic, optimal_knots  # noqa: E402
+from sketchwb_core.bspline import BSplineCurve  # noqa: E402
+from sketchwb_core.l1_error import best_values, quarter_lines  # noqa: E402
+from sketchwb_core.l1_linear import asymptotic_l1_error, hamideh_knots, ks_knots, nonconvex_knots  # noqa: E402
+from sketchwb_core.optimal_knots import curve_knots, curve_l1_error, integrate_twice, optimal_cubic, optimal_knots  # noqa: E402
 
 TOL_35 = 1e-4
 

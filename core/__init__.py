@@ -11,9 +11,13 @@ slider      display points at any real level, for interactive sliders
 segmentation feature points (thesis 4.6 and a multiscale default)
 splitting   exact splitting at feature points, per-segment smoothing with C0/C1 joins
 knot_insertion, tiller, knot_removal  knot insertion, Tiller's removal, tolerance-driven reduction
-deviation, curve_distance  sampled and refined distances between curves
+refit       poles on given knots: L2 and minimax (Lawson) refits, knot moving, the in-loop deviation check
+distance_estimate   sampled estimates of the distance between curves (fast, may fall short)
+distance_certified  certified upper bounds and refined values of that distance
 expr, real_function, l1_error, l1_linear, optimal_knots  safe formulas; L1-best linear splines with optimal knots (thesis 2.2-2.5)
 points_io   reading points, strokes and curves
+checks      checked numbers (levels, tolerances, thresholds) with one wording of their errors
+atomic_write safe output files: refused special files, unique temp file, fsync, atomic rename
 """
 
 from .bspline import BSplineCurve, CurveError

@@ -34,6 +34,7 @@ from typing import Sequence
 import numpy as np
 
 from .bspline import BSplineCurve, CurveError
+from .checks import real_number, whole_number
 
 __all__ = [
     "curvature_vector",
@@ -106,12 +107,39 @@ def _derivatives(curve: BSplineCurve, u: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def curvature_vector(curve: BSplineCurve, u) -> np.ndarray:
-    """:math:`\\kappa N` at the parameters ``u``, shape ``(len(u), dim)`` (see the module doc).
+    """The curvature vector :math:`\\kappa N` at the parameters ``u`` (see the module doc).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Plane or space curve, polynomial or rational.
+    u : float or array_like
+        Parameters in the curve's range.
+
+    Returns
+    -------
+    ndarray, shape (len(u), dim)
+        :math:`\\kappa N`, pointing to the centre of curvature (0 on straight parts).
 
     Raises
     ------
     CurveError
-        Where the curve has zero speed (a cusp of the parametrisation).
+        For parameters that are not finite or outside the range, and where the
+        curve has zero speed (a cusp of the parametrisation).
+
+    Notes
+    -----
+    :math:`\\kappa N = (r'' \\lVert r' \\rVert^2 - r' (r' \\cdot r'')) / \\lVert r' \\rVert^4`;
+    the curvature comb of thesis ch. 5 draws it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> w = np.sqrt(0.5)
+    >>> arc = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[2, 0], [2, 2], [0, 2]], [1, w, 1])   # radius 2
+    >>> np.round(curvature_vector(arc, [0.5]), 12).tolist()   # at (sqrt 2, sqrt 2), towards the origin
+    [[-0.353553390593, -0.353553390593]]
     """
     _check_curve(curve)
     x = _params(curve, u)
@@ -122,7 +150,35 @@ def curvature_vector(curve: BSplineCurve, u) -> np.ndarray:
 
 
 def curvature(curve: BSplineCurve, u) -> np.ndarray:
-    """Unsigned curvature :math:`\\kappa(u) \\ge 0` (plane or space curves)."""
+    """Unsigned curvature :math:`\\kappa(u) \\ge 0` (plane or space curves).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+    u : float or array_like
+        Parameters in the curve's range.
+
+    Returns
+    -------
+    ndarray, shape (len(u),)
+        :math:`\\kappa = \\lVert r' \\times r'' \\rVert / \\lVert r' \\rVert^3`.
+
+    Raises
+    ------
+    CurveError
+        As :func:`curvature_vector`.
+
+    Notes
+    -----
+    The thesis (ch. 5) judges the sketched curves' fairness by their curvature.
+
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> parabola = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[-1, 1], [0, -1], [1, 1]])   # y = x**2
+    >>> curvature(parabola, [0.5]).tolist()                                      # at the vertex
+    [2.0]
+    """
     return np.linalg.norm(curvature_vector(curve, u), axis=1)
 
 
@@ -130,6 +186,36 @@ def signed_curvature(curve: BSplineCurve, u) -> np.ndarray:
     """Signed curvature of a plane curve: :math:`(x'y'' - y'x'') / \\lVert r' \\rVert^3`.
 
     A space curve whose poles all have the same ``z`` counts as a plane curve.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        A curve in the XY plane.
+    u : float or array_like
+        Parameters in the curve's range.
+
+    Returns
+    -------
+    ndarray, shape (len(u),)
+        Positive where the curve turns left; a sign change is an inflection.
+
+    Raises
+    ------
+    CurveError
+        For a curve that leaves the XY plane, and as :func:`curvature_vector`.
+
+    Notes
+    -----
+    The segmentation counts its sign changes (thesis 4.6); the comb shows them
+    (thesis ch. 5).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sketchwb_core.bspline import BSplineCurve, uniform_knots
+    >>> s_curve = BSplineCurve(3, uniform_knots(1), [[0, 0], [1, 1], [2, -1], [3, 0]])
+    >>> np.sign(signed_curvature(s_curve, [0.1, 0.9])).tolist()   # right, then left: one inflection
+    [-1.0, 1.0]
     """
     _check_curve(curve)
     if curve.dim == 3:
@@ -145,10 +231,38 @@ def signed_curvature(curve: BSplineCurve, u) -> np.ndarray:
 def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
     """Arc length from the curve's start to each parameter of ``u`` (increasing).
 
+    Parameters
+    ----------
+    curve : BSplineCurve
+    u : array_like
+        Increasing parameters in the curve's range.
+    order : int
+        Gauss-Legendre nodes per interval.
+
+    Returns
+    -------
+    ndarray, shape (len(u),)
+        :math:`s(u) = \\int_a^u \\lVert r'(v) \\rVert dv`.
+
+    Raises
+    ------
+    CurveError
+        For parameters that are not finite, outside the range or decreasing.
+
+    Notes
+    -----
     Gauss-Legendre quadrature of :math:`\\lVert r' \\rVert` with ``order`` nodes on
     each interval between consecutive values of ``u`` and the knots (exact to
     rounding for polynomial speed of degree below ``2 * order``; the speed of a
-    B-spline is smooth inside its spans).
+    B-spline is smooth inside its spans).  The comb's teeth are spaced by it
+    (thesis ch. 5).
+
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> line = BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [3, 4]])
+    >>> arc_length(line, [0.5, 1.0]).tolist()
+    [2.5, 5.0]
     """
     x = _params(curve, u)
     if x.size and np.any(np.diff(x) < 0):
@@ -221,11 +335,32 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
         Number of teeth (2 .. :data:`MAX_TEETH`), both ends included.
     scale : float
         Tooth length per unit curvature (model units squared); see :func:`auto_scale`.
+    dense : int
+        Samples of the arc-length table the teeth are placed by.
+
+    Returns
+    -------
+    Comb
+        Parameters, base points, tips, curvature and arc length of the teeth.
+
+    Raises
+    ------
+    CurveError
+        For a tooth count that is not a whole number in 2 .. :data:`MAX_TEETH`,
+        a scale that is not a finite number, a curve of zero length or with
+        zero speed.
+
+    Notes
+    -----
+    Tooth :math:`i` runs from :math:`r(u_i)` to :math:`r(u_i) - s\\,\\kappa N(u_i)`:
+    away from the centre of curvature, as CAD systems draw it.  The thesis
+    judges its curves by eye (ch. 5, figures 5.2-5.14); the comb makes that
+    repeatable.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from core.bspline import BSplineCurve
+    >>> from sketchwb_core.bspline import BSplineCurve
     >>> w = np.sqrt(0.5)
     >>> arc = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[2, 0], [2, 2], [0, 2]], [1, w, 1])
     >>> c = comb(arc, 5, scale=1.0)
@@ -233,18 +368,8 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
     (True, True)
     """
     _check_curve(curve)
-    try:
-        n = int(n_teeth)
-    except (TypeError, ValueError):
-        raise CurveError(f"the number of teeth must be an integer, got {n_teeth!r}") from None
-    if n != n_teeth or not (2 <= n <= MAX_TEETH):
-        raise CurveError(f"the number of teeth must be an integer in 2..{MAX_TEETH}, got {n_teeth!r}")
-    try:
-        s = float(scale)
-    except (TypeError, ValueError):
-        raise CurveError(f"the comb scale must be a number, got {scale!r}") from None
-    if not np.isfinite(s):
-        raise CurveError(f"the comb scale must be finite, got {scale!r}")
+    n = whole_number(n_teeth, "the number of teeth", 2, MAX_TEETH)
+    s = real_number(scale, "the comb scale")
     u, length = _arc_params(curve, n, dense)
     kN = curvature_vector(curve, u)
     base = np.asarray(curve(u), dtype=float)
@@ -268,7 +393,36 @@ def _bbox(curves: Sequence[BSplineCurve], samples: int) -> tuple[np.ndarray, np.
 
 
 def extent(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
-    """Diagonal of the curves' bounding box (sampled, so it is the curves' box, not the poles')."""
+    """Diagonal of the curves' bounding box (sampled, so it is the curves' box, not the poles').
+
+    Parameters
+    ----------
+    curves : sequence of BSplineCurve
+    samples : int
+        Equally spaced parameters sampled on each curve.
+
+    Returns
+    -------
+    float
+        The diagonal :math:`D` that :func:`auto_scale` scales the teeth to.
+
+    Raises
+    ------
+    CurveError
+        For an empty sequence.
+
+    Notes
+    -----
+    The size the comb of the thesis's fairness check (ch. 5) is scaled to.
+
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> up = BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [3, 4]])
+    >>> down = BSplineCurve(1, [0, 0, 1, 1], [[3, 4], [6, 0]])
+    >>> round(extent([up, down]), 6)   # the box (0, 0)-(6, 4)
+    7.211103
+    """
     if not curves:
         raise CurveError("extent needs at least one curve")
     lo, hi = _bbox(curves, samples)
@@ -297,6 +451,43 @@ def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513, fraction: flo
     every tooth :math:`f D = 0.2 \cdot 2\sqrt2\,r \approx 0.57\,r`.
 
     Straight curves (no curvature anywhere) get scale 1.
+
+    Parameters
+    ----------
+    curves : sequence of BSplineCurve
+        The selection the comb is drawn on.
+    samples : int
+        Teeth per curve the curvature is sampled at.
+    fraction : float
+        :math:`f`, > 0.
+    percentile : float
+        :math:`q`, in (0, 100].
+
+    Returns
+    -------
+    float
+        The scale :math:`s` for :func:`comb`.
+
+    Raises
+    ------
+    CurveError
+        For an empty selection or bad ``fraction`` / ``percentile``.
+
+    Notes
+    -----
+    The comb is the thesis's fairness check by eye (ch. 5) made repeatable.
+
+    Examples
+    --------
+    A quarter circle of radius 5: :math:`D = 5\sqrt2`, :math:`\kappa = 0.2`,
+    so :math:`s = 0.2 D / 0.2 = D`:
+
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> quarter = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[5, 0], [5, 5], [0, 5]], [1, 0.5 ** 0.5, 1])
+    >>> round(auto_scale([quarter]), 6), round(5 * 2 ** 0.5, 6)
+    (7.071068, 7.071068)
+    >>> auto_scale([BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [3, 4]])])   # straight: scale 1
+    1.0
     """
     if not curves:
         raise CurveError("auto_scale needs at least one curve")

@@ -16,7 +16,7 @@ The language
 
 Everything else (attribute access, subscripts, other names, keyword
 arguments, comparisons, ``^``, strings, lambdas ...) raises a
-:class:`~core.bspline.CurveError` that names the offending construct; nothing
+:class:`~sketchwb_core.bspline.CurveError` that names the offending construct; nothing
 is evaluated then.  All arithmetic is in floating point (so ``9**9**9`` is
 ``inf``, not a hang), and evaluation never raises for a bad value: ``log(-1)``
 gives ``nan`` and callers check finiteness.
@@ -38,6 +38,7 @@ from typing import Any, Callable, Union
 import numpy as np
 
 from .bspline import CurveError
+from .checks import whole_number
 
 __all__ = ["Expression", "parse_expression", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH"]
 
@@ -108,10 +109,9 @@ class Expression:
 
     def derivative(self, order: int = 1) -> "Expression":
         """The ``order``-th derivative, by the rules of calculus (no rounding error)."""
-        if int(order) != order or order < 0:
-            raise CurveError(f"derivative order must be a non-negative integer, got {order!r}")
+        order = whole_number(order, "the derivative order", minimum=0)
         tree = self._tree
-        for _ in range(int(order)):
+        for _ in range(order):
             tree = _differentiate(tree)
         return Expression(_render(tree, self.variable), self.variable, tree)
 
@@ -406,7 +406,9 @@ def _differentiate(node: Node) -> Node:
         if a[0] == "const":  # (c^b)' = c^b log(c) b'; 0^b = 0 where defined
             if a[1] == 0.0:
                 return _ZERO
-            return _mul(_mul(node, _c(math.log(a[1]) if a[1] > 0 else math.nan)), db)
+            if a[1] < 0.0:  # real only where b is a whole number: locally constant, so 0 (nan where c^b is)
+                return ("mul", node, _ZERO)
+            return _mul(_mul(node, _c(math.log(a[1]))), db)
         # general: (a^b)' = a^b (b' log a + b a'/a); the log term is 0 where
         # b' is (so x**(x/x) at x < 0 differentiates like x**1)
         log_term = _ZERO if _is(db, 0.0) else ("mulz", db, _fn("log", a))

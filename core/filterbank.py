@@ -52,6 +52,7 @@ from scipy.interpolate import BSpline
 from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .bspline import CurveError, uniform_knots
+from .checks import whole_number
 
 __all__ = [
     "FS_INTERIOR_WAVELET",
@@ -100,9 +101,7 @@ def level_of_pole_count(m: int) -> int:
 
 
 def _check_level(j: int, lowest: int = 0) -> int:
-    if int(j) != j or j < lowest or j > MAX_LEVEL:
-        raise CurveError(f"level must be an integer in {lowest}..{MAX_LEVEL}, got {j}")
-    return int(j)
+    return whole_number(j, "level", lowest, MAX_LEVEL)
 
 
 # --------------------------------------------------------------- direct forms

@@ -15,7 +15,7 @@ is linear in ``N`` (banded Cholesky).
 Handling of awkward input (documented behaviour)
 ------------------------------------------------
 * NaN or infinite coordinates, fewer than 4 points, all points equal: a
-  :class:`~core.bspline.CurveError` naming the problem.
+  :class:`~sketchwb_core.bspline.CurveError` naming the problem.
 * Consecutive repeated points (a pen resting; closer than
   :data:`DUPLICATE_REL_TOL` of the stroke's extent) are dropped before fitting;
   only distinct points count towards the minimum of 4.
@@ -37,6 +37,7 @@ from scipy.interpolate import BSpline
 
 from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, uniform_knots
+from .checks import whole_number
 
 __all__ = [
     "StrokeFit",
@@ -150,16 +151,43 @@ def fit_stroke(points, level: int | None = None) -> StrokeFit:
     StrokeFit
         The curve on ``[0, 1]`` with the parameters, residuals and flags.
 
+    Raises
+    ------
+    CurveError
+        For points that are not finite numbers of shape (N, 2) or (N, 3),
+        fewer than 4 distinct points, a level that is not a whole number in
+        ``0 ..`` :data:`sketchwb_core.filterbank.MAX_LEVEL`.
+
+    Notes
+    -----
+    With chord-length parameters :math:`u_k` the fit minimises
+
+    .. math::
+
+        \\sum_k \\lVert C(u_k) - X_k \\rVert^2 \\quad\\text{subject to}\\quad
+        C(0) = X_0,\\; C(1) = X_{N-1}
+
+    over the cubics with ``2**j`` equal spans (banded normal equations).
+    Where a span holds no sample, a small second-difference penalty
+    (:data:`GAP_PENALTY`) fills it and ``regularised`` says so.
+
     References
     ----------
     L. Chieppa, thesis (2009), 4.5.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, np.pi, 200)
+    >>> fit = fit_stroke(np.c_[np.cos(t), np.sin(t)])
+    >>> fit.level, fit.curve.n_poles, bool(fit.max_residual < 1e-4)
+    (5, 35, True)
+    >>> fit.curve(0.0).tolist(), fit.regularised     # the end points are interpolated
+    ([1.0, 0.0], False)
     """
     X, dropped = clean_points(points)
     N = X.shape[0]
-    j = default_level(N) if level is None else level
-    if int(j) != j or not (0 <= j <= fb.MAX_LEVEL):
-        raise CurveError(f"level must be an integer in 0..{fb.MAX_LEVEL}, got {level!r}")
-    j = int(j)
+    j = default_level(N) if level is None else whole_number(level, "level", 0, fb.MAX_LEVEL)
     m = fb.n_poles_of_level(j)
     u = chord_parameters(X)
     t = uniform_knots(2**j)

@@ -15,7 +15,7 @@ Rational curves are handled in homogeneous coordinates :math:`(w P, w)`.
 Knot removal uses this module as its exact inverse: a knot that was inserted
 can be removed again without error, and re-inserting a removed knot writes the
 new curve on the old knot vector, which is how the error of a removal step is
-bounded (see :mod:`core.tiller`).
+bounded (see :mod:`sketchwb_core.tiller`).
 
 References
 ----------
@@ -30,8 +30,9 @@ from typing import Iterable
 import numpy as np
 
 from .bspline import BSplineCurve, CurveError
+from .checks import real_number, whole_number
 
-__all__ = ["insert_knot", "refine_knots", "homogeneous", "from_homogeneous"]
+__all__ = ["insert_knot", "refine_knots", "insert_once", "homogeneous", "from_homogeneous"]
 
 
 def homogeneous(curve: BSplineCurve) -> np.ndarray:
@@ -50,7 +51,12 @@ def from_homogeneous(degree: int, knots: np.ndarray, pw: np.ndarray, rational: b
     return BSplineCurve.construct_fast(degree, knots, pw[:, :-1] / w[:, None], w)
 
 
-def _insert_once(p: int, t: np.ndarray, pw: np.ndarray, u: float) -> tuple[np.ndarray, np.ndarray]:
+def insert_once(p: int, t: np.ndarray, pw: np.ndarray, u: float) -> tuple[np.ndarray, np.ndarray]:
+    """One insertion of ``u`` (A5.1) on raw arrays: knots ``t``, (homogeneous) poles ``pw``.
+
+    No checks (a trusted path for :func:`insert_knot` and for the removal
+    bounds of :mod:`sketchwb_core.tiller`); returns the new knots and poles.
+    """
     # k: the span index with t[k] <= u < t[k+1] (u at the right end belongs to the last span)
     k = int(np.searchsorted(t, u, side="right") - 1)
     k = min(k, t.size - p - 2)
@@ -77,6 +83,24 @@ def insert_knot(curve: BSplineCurve, u: float, times: int = 1) -> BSplineCurve:
         How many copies to insert; the multiplicity of ``u`` may not exceed the
         degree afterwards.
 
+    Returns
+    -------
+    BSplineCurve
+        The same curve (up to rounding) with ``times`` more poles.
+
+    Raises
+    ------
+    CurveError
+        When ``u`` is not a finite number strictly inside the domain,
+        ``times`` is not a whole number ``>= 0``, or the multiplicity would
+        exceed the degree.
+
+    Notes
+    -----
+    Boehm's algorithm (The NURBS Book A5.1, module doc).  Thesis 2.6 uses it
+    backwards: a removal is bounded by re-inserting the removed knot
+    (:mod:`sketchwb_core.tiller`), and an inserted knot is removed exactly.
+
     Examples
     --------
     >>> import numpy as np
@@ -86,15 +110,10 @@ def insert_knot(curve: BSplineCurve, u: float, times: int = 1) -> BSplineCurve:
     (5, True)
     """
     a, b = curve.domain
-    try:
-        u = float(u)
-    except (TypeError, ValueError):
-        raise CurveError(f"the knot to insert must be a number, got {u!r}") from None
+    u = real_number(u, "the knot to insert")
     if not a < u < b:
         raise CurveError(f"a knot can only be inserted inside the domain ({a:g}, {b:g}); got {u!r}")
-    times = int(times)
-    if times < 0:
-        raise CurveError(f"times must be >= 0, got {times}")
+    times = whole_number(times, "times", minimum=0)
     p = curve.degree
     have = int(np.count_nonzero(curve.knots == u))
     if have + times > p:
@@ -104,7 +123,7 @@ def insert_knot(curve: BSplineCurve, u: float, times: int = 1) -> BSplineCurve:
     t = np.array(curve.knots)
     pw = homogeneous(curve)
     for _ in range(times):
-        t, pw = _insert_once(p, t, pw, u)
+        t, pw = insert_once(p, t, pw, u)
     return from_homogeneous(p, t, pw, curve.weights is not None)
 
 

@@ -22,7 +22,16 @@ from scipy.linalg import solve_banded
 from .bspline import CurveError
 from .real_function import Function
 
-__all__ = ["QuarterLines", "quarter_lines", "l1_error", "best_values", "CROSSING_SAMPLES", "REL_TOL"]
+__all__ = [
+    "QuarterLines",
+    "quarter_lines",
+    "l1_error",
+    "best_values",
+    "lines_error",
+    "adaptive_abs_integral",
+    "CROSSING_SAMPLES",
+    "REL_TOL",
+]
 
 Func = Callable[[np.ndarray], np.ndarray]
 
@@ -74,7 +83,7 @@ def quarter_lines(f: Func, knots: np.ndarray) -> QuarterLines:
 
 
 # ------------------------------------------------------------- the L1 error
-def _adaptive_abs_integral(
+def adaptive_abs_integral(
     g: Callable[[np.ndarray, np.ndarray], np.ndarray],
     lo: np.ndarray,
     hi: np.ndarray,
@@ -214,7 +223,7 @@ def _piecewise_abs_error(
         b_list += pts[1:]
         k_list += [k] * (len(pts) - 1)
     ka = np.asarray(k_list)
-    parts = _adaptive_abs_integral(
+    parts = adaptive_abs_integral(
         lambda x, j: g(x, ka[j]), np.asarray(a_list), np.asarray(b_list), 1e-14 * scale
     )
     out = np.zeros(lo.size)
@@ -251,7 +260,7 @@ def l1_error(f: Func, knots: Any, values: Any, a: Optional[float] = None, b: Opt
     return float(np.sum(_piecewise_abs_error(F, lo, hi, v[:-1], m, F.scale)))
 
 
-def _lines_error(F: Function, u: np.ndarray, lines: QuarterLines, convex: bool) -> float:
+def lines_error(F: Function, u: np.ndarray, lines: QuarterLines, convex: bool) -> float:
     """``E(u)``: the error of the piecewise best lines (discontinuous at the knots)."""
     known = np.column_stack([lines.beta1, lines.beta2]) if convex else None
     return float(

@@ -84,7 +84,8 @@ from scipy.integrate import quad
 from scipy.linalg import solve_banded
 
 from .bspline import BSplineCurve, CurveError
-from .l1_error import QuarterLines, _lines_error, best_values, l1_error, quarter_lines
+from .checks import whole_number
+from .l1_error import QuarterLines, best_values, l1_error, lines_error, quarter_lines
 from .real_function import Function, check_interval
 
 __all__ = [
@@ -95,6 +96,7 @@ __all__ = [
     "nonconvex_knots",
     "asymptotic_l1_error",
     "start_knots",
+    "jump_jacobian",
     "XTOL",
     "MAX_ITER",
     # re-exported for convenience
@@ -234,12 +236,7 @@ def start_knots(a: float, b: float, n_interior: Any, knots: Optional[Sequence[fl
 
 
 def _check_count(n: Any) -> int:
-    try:
-        ni = int(n)
-    except (TypeError, ValueError):
-        raise CurveError(f"the number of interior knots must be an integer, got {n!r}") from None
-    if ni != n:
-        raise CurveError(f"the number of interior knots must be an integer, got {n!r}")
+    ni = whole_number(n, "the number of interior knots")
     if ni < 1:
         raise CurveError(f"at least one interior knot is needed (N >= 1), got N = {ni}")
     return ni
@@ -291,8 +288,14 @@ def _require_convex(F: Function, method: str) -> int:
 
 
 # ------------------------------------------------------------------- Newton (K-S)
-def _jump_jacobian(F: Function, lines: QuarterLines) -> np.ndarray:
-    """Banded (tridiagonal, symmetric) Jacobian of the jumps ``Phi`` in the interior knots."""
+def jump_jacobian(F: Function, lines: QuarterLines) -> np.ndarray:
+    """Jacobian of the jumps :math:`\\Phi_i` (2.2.4) in the interior knots, exact from ``f'``.
+
+    Tridiagonal and symmetric, in the banded form of
+    :func:`scipy.linalg.solve_banded` (shape ``(3, N)``): used by Newton's
+    method here and by the plane-curve least squares of
+    :func:`sketchwb_core.optimal_knots.curve_knots` (2.4.1).
+    """
     D1, D2 = F.d1(lines.beta1), F.d1(lines.beta2)
     n = D1.size
     ab = np.zeros((3, n - 1))
@@ -365,7 +368,7 @@ def _convex_start(f, a, b, n_interior, knots, df, method: str, max_iter: Optiona
     cap = MAX_ITER[method] if max_iter is None else int(max_iter)
     hist = _History()
     lines = quarter_lines(F, u)
-    hist.add(u, _lines_error(F, u, lines, True), math.nan)
+    hist.add(u, lines_error(F, u, lines, True), math.nan)
     return F, u, cap, hist, lines
 
 
@@ -442,7 +445,7 @@ def ks_knots(
         step = None
         if nphi > 0:
             try:
-                step = solve_banded((1, 1), _jump_jacobian(F, lines), -phi)
+                step = solve_banded((1, 1), jump_jacobian(F, lines), -phi)
             except (np.linalg.LinAlgError, ValueError):
                 step = None
         new = None
@@ -467,7 +470,7 @@ def ks_knots(
             note = "Newton steps failed at times; Hamideh steps were taken"
         move = float(np.max(np.abs(new - u)))
         u, lines = new, lines_new
-        hist.add(u, _lines_error(F, u, lines, True), move)
+        hist.add(u, lines_error(F, u, lines, True), move)
         if move <= xtol * L:
             converged = True
             break
@@ -512,7 +515,7 @@ def hamideh_knots(
         values = _lines_at(lines, new)
         u = new
         lines = quarter_lines(F, u)
-        hist.add(u, _lines_error(F, u, lines, True) if record_error else math.nan, move)
+        hist.add(u, lines_error(F, u, lines, True) if record_error else math.nan, move)
         if move <= xtol * L:
             converged = True
             break
@@ -638,7 +641,7 @@ def nonconvex_knots(
     u = u0.copy()
     hist = _History()
     lines = quarter_lines(F, u)
-    hist.add(u, _lines_error(F, u, lines, False), math.nan)
+    hist.add(u, lines_error(F, u, lines, False), math.nan)
     converged = False
     it = 0
     labels_prev, stable = None, 0
@@ -651,7 +654,7 @@ def nonconvex_knots(
         move = float(np.max(np.abs(new - u)))
         u = new
         lines = quarter_lines(F, u)
-        hist.add(u, _lines_error(F, u, lines, False), move)
+        hist.add(u, lines_error(F, u, lines, False), move)
         if move <= xtol * L:
             converged = True
             break
@@ -682,7 +685,7 @@ def _fixed_point_newton(F: Function, u: np.ndarray, labels: np.ndarray, tol: flo
     for _ in range(max_steps):
         if nr == 0:
             break
-        ab = _jump_jacobian(F, lines)
+        ab = jump_jacobian(F, lines)
         other = labels != RULE_INTERSECTION
         mid = labels == RULE_MIDPOINT
         ab[1, other] = 1.0

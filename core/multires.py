@@ -15,6 +15,16 @@ the wavelet details :math:`D^j` between them (thesis 1.3, 4.5).  From it:
   coarse level, reconstructed with the old details (Finkelstein & Salesin's
   "change the sweep, keep the character").
 
+Any curve (thesis 4.5)
+----------------------
+The filter bank takes cubics with ``2**n + 3`` poles on uniform knots.
+:func:`to_uniform_level` fits any other curve onto one: the L2 projection onto
+level ``n`` keeping the end points and end first derivatives exactly, on the
+first level whose parametric deviation is below :data:`REFIT_REL_TOL` of the
+curve's size.  :meth:`Multiresolution.of_curve` is that refit and its
+decomposition in one step, with the refit's deviation
+(:class:`RefitDecomposition`).
+
 End constraints (thesis 4.7, interpreted)
 ------------------------------------------
 The thesis writes the curve as a skeleton :math:`\\bar C` (the line through the
@@ -49,16 +59,38 @@ from functools import lru_cache
 from typing import Literal, Sequence
 
 import numpy as np
+from numpy.polynomial.legendre import leggauss
 from scipy.interpolate import BSpline
 
 from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, uniform_knots
+from .checks import real_number, whole_number
+from .distance_estimate import estimate_parametric_distance
 
-__all__ = ["Continuity", "CONTINUITY_ORDER", "Multiresolution", "level_knots", "parse_continuity"]
+__all__ = [
+    "Continuity",
+    "CONTINUITY_ORDER",
+    "Multiresolution",
+    "RefitDecomposition",
+    "to_uniform_level",
+    "check_uniform_level",
+    "constrain_ends",
+    "end_poles",
+    "poles_to_curve",
+    "level_knots",
+    "parse_continuity",
+    "REFIT_REL_TOL",
+    "REFIT_EXTRA_LEVELS",
+]
 
 Continuity = Literal["none", "C0", "C1", "C2"]
 #: Number of derivatives kept at each end (-1: none).
 CONTINUITY_ORDER = {"none": -1, "C0": 0, "C1": 1, "C2": 2}
+#: Refit of a non-uniform curve: finer levels are tried until the parametric
+#: deviation is below this fraction of the bounding-box diagonal.
+REFIT_REL_TOL = 1e-6
+#: At most this many levels above the first guess are tried by the refit.
+REFIT_EXTRA_LEVELS = 9
 
 
 def parse_continuity(c: str | None) -> str:
@@ -90,9 +122,50 @@ def _end_basis_derivatives(j: int, r: int) -> np.ndarray:
 class Multiresolution:
     """All levels of a uniform clamped cubic curve, with the details between them.
 
-    Build with :meth:`from_curve`.  ``levels[j]`` are the poles of level ``j``
-    (``j`` from ``lowest`` to ``finest``), ``details[j]`` the wavelet
-    coefficients lost going from level ``j + 1`` to ``j``.
+    ``levels[j]`` are the poles :math:`C^j` of level ``j`` (``j`` from
+    ``lowest`` to ``finest``), the L2-best curve on the ``2**j`` equal spans;
+    ``details[j]`` the wavelet coefficients :math:`D^j` lost going from level
+    ``j + 1`` to ``j``, so that :math:`C^{j+1} = P^{j+1} C^j + Q^{j+1} D^j`.
+
+    Build with :meth:`of_curve` (any curve, refitted first), :meth:`from_curve`
+    (a curve already on a uniform level) or :meth:`from_poles`.
+
+    Parameters
+    ----------
+    finest : int
+        The level ``n`` of the decomposed curve (``2**n + 3`` poles).
+    lowest : int
+        The coarsest level kept (0: one cubic Bezier segment).
+    levels : dict of int to ndarray
+        Poles of every level, ``(2**j + 3, d)``.
+    details : dict of int to ndarray
+        Wavelet coefficients between consecutive levels.
+    domain : (float, float)
+        The parameter range the curves of :meth:`curve` are written on.
+
+    Notes
+    -----
+    Analysis and synthesis are the filter bank's banded solves
+    (:mod:`sketchwb_core.filterbank`, thesis 1.3); a real level
+    :math:`L = j + t` is :math:`f^{j+t} = (1 - t) f^j + t f^{j+1}` (thesis
+    4.5); the end conditions are those of thesis 4.7 (module doc).
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 1.3, 4.5, 4.7.  A. Finkelstein, D. H. Salesin,
+    "Multiresolution curves", SIGGRAPH 1994, doi:10.1145/192161.192270.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sketchwb_core.bspline import BSplineCurve, uniform_knots
+    >>> x = np.linspace(0.0, 6.0, 35)
+    >>> mr = Multiresolution.from_curve(BSplineCurve(3, uniform_knots(32), np.c_[x, np.sin(x)]))
+    >>> mr.finest, mr.levels[2].shape
+    (5, (7, 2))
+    >>> smooth = mr.curve(2.5, "C1")      # on the knots of level 3, ends and end tangents kept
+    >>> smooth.n_poles, bool(np.allclose(smooth(1.0), [6.0, np.sin(6.0)]))
+    (11, True)
     """
 
     finest: int
@@ -104,11 +177,59 @@ class Multiresolution:
 
     # ----------------------------------------------------------- building
     @classmethod
+    def of_curve(cls, curve: BSplineCurve) -> "RefitDecomposition":
+        """Refit any curve onto a uniform level and decompose it.
+
+        :func:`to_uniform_level` followed by :meth:`from_curve`: one that
+        already is a cubic with ``2**n + 3`` poles on uniform knots is used
+        as it is (deviation 0).
+
+        Parameters
+        ----------
+        curve : BSplineCurve
+            Any clamped curve (rational ones and any degree are refitted).
+
+        Returns
+        -------
+        RefitDecomposition
+            ``multires`` (the decomposition), ``refit`` (the uniform level
+            curve it decomposes, on ``curve``'s domain) and
+            ``refit_deviation`` (the refit's largest distance from ``curve`` at
+            equal parameters, a sampled estimate; 0 when no refit was needed).
+
+        Raises
+        ------
+        CurveError
+            For what is not a :class:`~sketchwb_core.bspline.BSplineCurve`.
+
+        Notes
+        -----
+        The refit is the L2 projection keeping the end points and end tangents
+        exactly (thesis 4.5, 4.7); see :func:`to_uniform_level`.
+
+        Examples
+        --------
+        A quarter circle (a rational quadratic) is refitted onto level 4:
+
+        >>> import numpy as np
+        >>> from sketchwb_core.bspline import BSplineCurve
+        >>> w = np.sqrt(0.5)
+        >>> arc = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[1, 0], [1, 1], [0, 1]], [1, w, 1])
+        >>> dec = Multiresolution.of_curve(arc)
+        >>> dec.multires.finest, dec.refit.n_poles, bool(0 < dec.refit_deviation < 1e-6)
+        (4, 19, True)
+        """
+        if not isinstance(curve, BSplineCurve):
+            raise CurveError(f"a multiresolution takes a BSplineCurve, got {type(curve).__name__}")
+        fine, deviation = to_uniform_level(curve)
+        return RefitDecomposition(cls.from_curve(fine), fine, float(deviation))
+
+    @classmethod
     def from_curve(cls, curve: BSplineCurve, lowest: int = 0) -> "Multiresolution":
         """Decompose a cubic curve with ``2**n + 3`` poles on uniform knots.
 
-        Raises :class:`~core.bspline.CurveError` for any other curve; use
-        :func:`core.smoothing.to_uniform_level` to fit one first.
+        Raises :class:`~sketchwb_core.bspline.CurveError` for any other curve; use
+        :meth:`of_curve` to refit one first.
         """
         crv = curve.require_polynomial("multiresolution analysis")
         n = check_uniform_level(crv)
@@ -134,9 +255,7 @@ class Multiresolution:
 
     # ------------------------------------------------------------ queries
     def _check(self, j: int) -> int:
-        if int(j) != j or not (self.lowest <= j <= self.finest):
-            raise CurveError(f"level must be an integer in {self.lowest}..{self.finest}, got {j}")
-        return int(j)
+        return whole_number(j, "level", self.lowest, self.finest)
 
     def reconstruct(self, to_level: int | None = None, from_level: int | None = None) -> np.ndarray:
         """Synthesis with the stored details, from ``from_level`` (default the
@@ -175,17 +294,22 @@ class Multiresolution:
         return constrain_ends(self.levels[j], j, r, left, right)
 
     def fractional_poles(self, level: float, continuity: str = "none") -> tuple[int, np.ndarray]:
-        """``(k, poles)`` of the curve at real ``level`` on the knots of level ``k = ceil(level)``."""
-        L = float(level)
-        if not (math.isfinite(L) and self.lowest <= L <= self.finest):
-            raise CurveError(f"level must be a number in [{self.lowest}, {self.finest}], got {level!r}")
+        """``(k, poles)`` of the curve at real ``level`` on the knots of level ``k = ceil(level)``.
+
+        With end conditions (``C0`` and up) the end poles are the end points
+        exactly: the blend of two levels' equal end poles may round them.
+        """
+        L = real_number(level, "level", self.lowest, self.finest)
         j = math.floor(L)
         t = L - j
         if t == 0.0:
             return j, self.poles(j, continuity)
         fine = self.poles(j + 1, continuity)
         coarse_on_fine = fb.refinement_matrix(j + 1) @ self.poles(j, continuity)
-        return j + 1, (1.0 - t) * coarse_on_fine + t * fine
+        blend = (1.0 - t) * coarse_on_fine + t * fine
+        if CONTINUITY_ORDER[parse_continuity(continuity)] >= 0:
+            blend[0], blend[-1] = fine[0], fine[-1]
+        return j + 1, blend
 
     def curve(self, level: float | None = None, continuity: str = "none") -> BSplineCurve:
         """The curve at a real ``level`` (default: the finest), on this domain."""
@@ -225,6 +349,128 @@ def check_uniform_level(curve: BSplineCurve) -> int:
     return n
 
 
+@dataclass(frozen=True, eq=False)
+class RefitDecomposition:
+    """Result of :meth:`Multiresolution.of_curve`.
+
+    Attributes
+    ----------
+    multires : Multiresolution
+        The decomposition of ``refit``.
+    refit : BSplineCurve
+        The uniform level curve (``2**n + 3`` poles) on the input's domain;
+        the input itself when it already was one.
+    refit_deviation : float
+        Largest distance between ``refit`` and the input at equal parameters
+        (a dense-sample estimate, see
+        :func:`sketchwb_core.distance_estimate.estimate_parametric_distance`).
+    """
+
+    multires: Multiresolution
+    refit: BSplineCurve
+    refit_deviation: float
+
+
+def _diag(c: BSplineCurve) -> float:
+    P = c.poles
+    return float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+
+
+def _project(curve: BSplineCurve, n: int) -> np.ndarray:
+    """L2 projection of ``curve`` (normalised to [0, 1]) on level ``n``, keeping
+    the end points and end first derivatives (C1)."""
+    crv = curve.reparametrized(0.0, 1.0)
+    br = np.union1d(np.unique(crv.knots), np.linspace(0.0, 1.0, 2**n + 1))
+    order = (crv.degree + 3) // 2 + 1 if not crv.is_rational else 8
+    g, w = leggauss(order)
+    a, b = br[:-1, None], br[1:, None]
+    x = ((a + b) / 2 + (b - a) / 2 * g).ravel()
+    wx = ((b - a) / 2 * w).ravel()
+    B = BSpline.design_matrix(x, uniform_knots(2**n), 3).tocsc()
+    rhs = B.T @ (wx[:, None] * crv(x))
+    C = fb.coarse_gram_factor(n).solve(np.asarray(rhs))
+    left = np.array([crv(0.0), crv(0.0, 1)])
+    right = np.array([crv(1.0), crv(1.0, 1)])
+    return constrain_ends(C, n, 1, left, right)
+
+
+def to_uniform_level(
+    curve: BSplineCurve, level: int | None = None, rel_tol: float = REFIT_REL_TOL
+) -> tuple[BSplineCurve, float]:
+    """Fit ``curve`` onto a uniform cubic with ``2**n + 3`` poles.
+
+    A curve that already is one is returned unchanged with deviation 0.
+    Otherwise the L2 projection keeping end points and tangents is taken on
+    level ``level``, or, by default, on the first level from
+    ``ceil(log2(poles))`` up whose parametric deviation is at most ``rel_tol``
+    times the bounding-box diagonal (at most :data:`REFIT_EXTRA_LEVELS` more).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Any clamped curve: any degree, rational or not, any knots.
+    level : int, optional
+        The level ``n`` to refit on; by default the first one within ``rel_tol``.
+    rel_tol : float
+        Refit tolerance as a fraction of the poles' bounding-box diagonal.
+
+    Returns
+    -------
+    (BSplineCurve, float)
+        The level curve on the original domain, and its parametric deviation
+        :math:`\\max_u \\lVert f(u) - C(u) \\rVert` (a dense-sample estimate).
+
+    Raises
+    ------
+    CurveError
+        For a ``level`` that is not a whole number in ``0 ..``
+        :data:`sketchwb_core.filterbank.MAX_LEVEL`.
+
+    Notes
+    -----
+    The projection minimises :math:`\\int_0^1 \\lVert f(u) - C(u) \\rVert^2 du`
+    over level-``n`` curves :math:`f` with :math:`f(0) = C(0)`,
+    :math:`f(1) = C(1)` and the same end first derivatives (the constrained
+    L2 projection of :func:`constrain_ends`, thesis 4.5 and 4.7), integrated
+    exactly by Gauss-Legendre quadrature on the union of both knot vectors
+    (8 nodes a piece for rational curves).  A curve with kinks or curvature
+    jumps off the uniform grid converges slowly; the deviation says how far
+    the refit got.
+
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> quad = BSplineCurve(2, [0, 0, 0, 0.3, 1, 1, 1], [[0, 0], [1, 2], [3, 1], [4, 0]])
+    >>> fine, dev = to_uniform_level(quad, level=4)
+    >>> fine.n_poles, fine.domain, bool(dev < 0.01)
+    (19, (0.0, 1.0), True)
+    """
+    if curve.degree == 3 and not curve.is_rational:
+        try:
+            n = check_uniform_level(curve)
+            if level is None or level == n:
+                return curve.require_polynomial("smoothing"), 0.0
+        except CurveError:
+            pass
+    dom = curve.domain
+    if level is not None:
+        levels = [whole_number(level, "level", 0, fb.MAX_LEVEL)]
+    else:
+        first = max(2, math.ceil(math.log2(max(curve.n_poles, 4))))
+        levels = list(range(first, min(fb.MAX_LEVEL, first + REFIT_EXTRA_LEVELS) + 1))
+    tol = rel_tol * max(_diag(curve), 1e-300)
+    best = None
+    for n in levels:
+        poles = _project(curve, n)
+        fit = BSplineCurve.construct_fast(3, uniform_knots(2**n, 3, *dom), poles)
+        dev = estimate_parametric_distance(fit, curve)
+        best = (fit, dev)
+        if dev <= tol:
+            break
+    assert best is not None
+    return best
+
+
 def poles_to_curve(poles: np.ndarray, level: int, domain: Sequence[float] = (0.0, 1.0)) -> BSplineCurve:
     """A level curve from its poles (trusted path)."""
     a, b = domain
@@ -255,6 +501,7 @@ def constrain_ends(
     # Mirror: g(u) = f(1 - u) has g^(d)(0) = (-1)^d f^(d)(1); the knots are symmetric.
     signs = (-1.0) ** np.arange(r + 1)[:, None]
     c[m - nfix :] = end_poles(j, signs * right)[::-1]
+    c[0], c[m - 1] = left[0], right[0]  # a clamped curve's end poles are its end points (the solve may round)
     if m == 2 * nfix:
         return c
     Guu, Guf = _free_blocks(j, nfix)

@@ -4,7 +4,7 @@
   Spyropoulos system by Newton (``"ks"``), Hamideh's iteration
   (``"hamideh"``), or the thesis's inflection rule for functions that are not
   convex (``"nonconvex"``); ``"auto"`` picks ``"ks"`` for strictly convex or
-  concave ``f`` and ``"nonconvex"`` otherwise.  See :mod:`core.l1_linear`.
+  concave ``f`` and ``"nonconvex"`` otherwise.  See :mod:`sketchwb_core.l1_linear`.
 * :func:`curve_knots` - plane (or space) curves ``C(t) = (f(t), g(t)[, h(t)])``
   by nonlinear least squares on the jumps of every coordinate (2.4.1).
 * :func:`optimal_cubic` - a cubic B-spline curve: optimal knots for ``C''``
@@ -66,19 +66,20 @@ from scipy.interpolate import BSpline
 from scipy.optimize import least_squares
 
 from .bspline import BSplineCurve, CurveError, clamped_knots
-from .l1_error import _adaptive_abs_integral, best_values, l1_error, quarter_lines
+from .l1_error import adaptive_abs_integral, best_values, l1_error, quarter_lines
 from .l1_linear import (
     XTOL,
     LinearSplineFit,
-    _jump_jacobian,
     asymptotic_l1_error,
     convexity,
     hamideh_knots,
+    jump_jacobian,
     ks_knots,
     nonconvex_knots,
     start_knots,
 )
 from .real_function import Function, check_interval
+from .refit import DeviationChecker, end_order, lsq_refit, minimax_refit
 
 __all__ = [
     "METHODS",
@@ -138,7 +139,7 @@ def optimal_knots(
     xtol : float, optional
         Stop when no knot moves more than ``xtol * (b - a)`` (default 1e-12).
     max_iter : int, optional
-        Iteration limit (defaults in :data:`core.l1_linear.MAX_ITER`).
+        Iteration limit (defaults in :data:`sketchwb_core.l1_linear.MAX_ITER`).
 
     Returns
     -------
@@ -153,6 +154,14 @@ def optimal_knots(
         ``a >= b``, ``N < 1``, bad start knots, ``f`` not finite on
         ``[a, b]``, an unknown method, or a non-convex ``f`` with ``"ks"`` /
         ``"hamideh"``.
+
+    Notes
+    -----
+    Thesis 2.2 (free knots of the L1-best linear spline of a convex
+    function: the system (2.2.4) and Hamideh's iteration (2.2.6)) and 2.3
+    (functions that are not convex); the algorithms are in
+    :mod:`sketchwb_core.l1_linear`.  The values at the knots come from the
+    quarter-point lines (2.2.3) of :mod:`sketchwb_core.l1_error`.
 
     Examples
     --------
@@ -234,7 +243,7 @@ def curve_l1_error(funcs: Union[Func, Sequence[Func]], knots: Any, values: Any) 
         s = v[k] + slope[k] * (x - u[k])[:, None]
         return np.linalg.norm(C(x) - s, axis=1)
 
-    return float(np.sum(_adaptive_abs_integral(g, u[:-1], u[1:], 1e-14 * scale)))
+    return float(np.sum(adaptive_abs_integral(g, u[:-1], u[1:], 1e-14 * scale)))
 
 
 def curve_knots(
@@ -271,7 +280,21 @@ def curve_knots(
     LinearSplineFit
         ``values`` has shape ``(N + 2, d)``; ``resnorm`` is the minimum of
         (2.4.1); ``l1_error`` is :math:`\\int \\|C - S\\|_2`; ``iterations`` is
-        the number of residual evaluations.
+        the number of residual evaluations.  A run that does not converge
+        warns (``RuntimeWarning``) and returns the best knots.
+
+    Raises
+    ------
+    CurveError
+        For a bad interval, ``N < 1``, bad start knots, coordinates that are
+        not callables (1 to 3 of them) or not finite, or a derivative count
+        that does not match.
+
+    Notes
+    -----
+    Thesis 2.4, eq. (2.4.1): the jumps of every coordinate, with the same
+    knots, minimised together (module doc, *Plane curves*); the knots are
+    invariant under rotations and translations of the curve.
 
     Examples
     --------
@@ -306,7 +329,7 @@ def curve_knots(
         # du_j / dz_k = L p_k ([k <= j] - P_j), j, k = 1..n-1
         K = np.arange(n - 1)
         dudz = L * p[None, : n - 1] * ((K[None, :] <= K[:, None]).astype(float) - P[:, None])
-        return np.vstack([_banded_times(_jump_jacobian(c, quarter_lines(c, u)), dudz) for c in comps])
+        return np.vstack([_banded_times(jump_jacobian(c, quarter_lines(c, u)), dudz) for c in comps])
 
     nfev_limit = max(2000, 200 * (n - 1)) if max_nfev is None else int(max_nfev)
     tol = max(float(xtol), 2.3e-16)
@@ -363,7 +386,7 @@ def _polish_stationary(comps: Sequence[Function], u: np.ndarray, max_steps: int 
         blocks, rs = [], []
         for c in comps:
             lines = quarter_lines(c, uu)
-            ab = _jump_jacobian(c, lines)
+            ab = jump_jacobian(c, lines)
             blocks.append(sparse.diags([ab[2, :-1], ab[1], ab[0, 1:]], [-1, 0, 1], format="csr"))
             rs.append(lines.jumps)
         J = sparse.vstack(blocks, format="csr")
@@ -479,19 +502,32 @@ def optimal_cubic(
         ``N >= 1`` new interior knots (may be omitted when ``knots`` is given).
     knots : sequence of float, optional
         Interior start knots for ``C''`` (default uniform on the curve's domain).
+    xtol : float
+        Tolerance of the knot placement (:func:`curve_knots`).
 
     Returns
     -------
     CubicFit
+        The cubic ``S`` (C2, simple interior knots, ``S(a) = C(a)``,
+        ``S(b) = C(b)``), the optimal ``S''``, the L1 error
+        :math:`\\int_a^b \\|C - S\\|_2` and the bound (2.5.1).
 
     Raises
     ------
     CurveError
         For a rational or non-cubic curve, or bad knot counts.
 
+    Notes
+    -----
+    Thesis 2.5: ``C''`` of a cubic is a continuous linear spline; its optimal
+    knots (2.4.1) give ``S''``, integrated twice with the end points kept
+    (module doc, *Cubic B-splines*).  When the least-squares knots are worse
+    than the start knots, the start is kept (with a note on
+    ``second_derivative``).
+
     Examples
     --------
-    >>> from core.bspline import uniform_knots
+    >>> from sketchwb_core.bspline import uniform_knots
     >>> P = [[0, 0], [1, 2], [2, -1], [3, 3], [4, 0], [5, 1], [6, 0]]
     >>> fit = optimal_cubic(BSplineCurve(3, uniform_knots(4), P), 2)
     >>> fit.curve.degree, fit.l1_error <= fit.bound
@@ -548,7 +584,7 @@ def _curve_distance_l1(c1: BSplineCurve, c2: BSplineCurve) -> float:
     def g(x: np.ndarray, k: np.ndarray) -> np.ndarray:
         return np.linalg.norm(c1(x) - c2(x), axis=1)
 
-    return float(np.sum(_adaptive_abs_integral(g, br[:-1], br[1:], 1e-14 * scale)))
+    return float(np.sum(adaptive_abs_integral(g, br[:-1], br[1:], 1e-14 * scale)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -589,11 +625,36 @@ def optimal_removal(curve: BSplineCurve, knot: float) -> Optional[OptimalRemoval
     are ``|gamma1| |e|``, ``|gamma3| |e|`` and ``|1 - alpha gamma1 - beta gamma3| |e|``,
     whose largest value is smallest, ``|e|/2``, at ``gamma1 = gamma3 = 1/2``.)
 
+    Parameters
+    ----------
+    curve : BSplineCurve
+        A non-rational cubic with simple interior knots.
+    knot : float
+        One of its interior knots (matched to ``1e-12`` of the domain length).
+
     Returns
     -------
     OptimalRemoval or None
         ``None`` when ``knot`` is not an interior knot of ``curve`` or the
         curve is not a non-rational cubic with simple interior knots.
+
+    Notes
+    -----
+    Thesis 2.6, "optimal knot removal", with 2.4.1 for the knots and 2.5 for
+    the double integration.  :func:`remove_knot_optimal` chooses the poles on
+    these knots; :func:`sketchwb_core.knot_removal.remove_knots` uses it as
+    its ``"optimal"`` step.
+
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import uniform_knots
+    >>> P = [[0, 0], [1, 2], [2, -1], [3, 3], [4, 0], [5, 1], [6, 0]]
+    >>> c = BSplineCurve(3, uniform_knots(4), P)
+    >>> res = optimal_removal(c, float(c.knots[5]))
+    >>> res.knots.size, res.integrated.n_poles
+    (10, 6)
+    >>> optimal_removal(c, 0.123) is None
+    True
     """
     if not isinstance(curve, BSplineCurve) or curve.degree != 3 or curve.is_rational:
         return None
@@ -628,10 +689,10 @@ def remove_knot_optimal(
     * ``"integrate"`` - the thesis's double integration with the end points
       kept (C0 only);
     * ``"lsq"`` - the L2-best curve on the optimal knots
-      (:func:`core.knot_removal.lsq_refit`, end conditions kept);
+      (:func:`sketchwb_core.refit.lsq_refit`, end conditions kept);
     * ``"minimax"`` - the curve on the optimal knots closest to ``curve`` in
       the maximum distance at equal parameters (Lawson's iteration,
-      :func:`core.knot_removal.minimax_refit`);
+      :func:`sketchwb_core.refit.minimax_refit`);
     * ``"best"`` (default) - the closest of the three (of the last two for C1),
       by the distance the knot removal ranks with (the smaller of the
       parametric and the two-sided distance, estimated from dense samples).
@@ -640,6 +701,17 @@ def remove_knot_optimal(
     L1 error of ``S''`` reaches ``S`` magnified by up to ``(b - a)^2 / 8``
     (2.5.1); the poles fitted to ``C`` itself are usually several times closer
     (benchmarks/report_knot_removal.py).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        A non-rational cubic with simple interior knots.
+    knot : float
+        The interior knot to remove.
+    poles : {"best", "integrate", "lsq", "minimax"}
+        How the poles are chosen (above).
+    continuity : {"C0", "C1"}
+        Keep the end points, or also the end first derivatives.
 
     Returns
     -------
@@ -650,14 +722,21 @@ def remove_knot_optimal(
     Raises
     ------
     CurveError
-        For an unknown ``poles`` rule, or ``"integrate"`` with C1 ends.
-    """
-    from .knot_removal import _Checker, _closest, _end_order, lsq_refit, minimax_refit
+        For an unknown ``poles`` rule or continuity, or ``"integrate"`` with C1 ends.
 
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import uniform_knots
+    >>> P = [[0, 0], [1, 2], [2, -1], [3, 3], [4, 0], [5, 1], [6, 0]]
+    >>> c = BSplineCurve(3, uniform_knots(4), P)
+    >>> d = remove_knot_optimal(c, 0.5)
+    >>> d.n_poles, bool(np.allclose(d(0.0), c(0.0)) and np.allclose(d(1.0), c(1.0)))
+    (6, True)
+    """
     rule = str(poles).strip().lower()
     if rule not in POLE_RULES:
         raise CurveError(f"poles must be one of {', '.join(POLE_RULES)}; got {poles!r}")
-    r = _end_order(continuity)
+    r = end_order(continuity)
     if rule == "integrate" and r > 0:
         raise CurveError("the thesis's double integration keeps the end points only (C0); use poles='lsq' or 'minimax'")
     res = optimal_removal(curve, knot)
@@ -674,4 +753,4 @@ def remove_knot_optimal(
     except CurveError:
         if not cands:
             return None
-    return cands[0] if len(cands) == 1 else _closest(_Checker(curve), cands)
+    return cands[0] if len(cands) == 1 else DeviationChecker(curve).closest(cands)

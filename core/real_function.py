@@ -1,10 +1,10 @@
 """A real function of one variable, checked on its interval, with derivatives.
 
-:class:`Function` is what the optimal-knot code (:mod:`core.l1_error`,
-:mod:`core.l1_linear`, :mod:`core.optimal_knots`) evaluates: any Python
+:class:`Function` is what the optimal-knot code (:mod:`sketchwb_core.l1_error`,
+:mod:`sketchwb_core.l1_linear`, :mod:`sketchwb_core.optimal_knots`) evaluates: any Python
 callable (vectorised or not) is checked once to be finite on a fine grid of
 ``[a, b]``, and every later evaluation raises a clear
-:class:`~core.bspline.CurveError` instead of returning ``nan``.  Derivatives
+:class:`~sketchwb_core.bspline.CurveError` instead of returning ``nan``.  Derivatives
 are the given ones or second-order finite differences that never leave
 ``[a, b]`` (one-sided stencils at the ends), so a function such as
 ``sqrt(x)`` on ``[0, 1]`` is never evaluated outside its domain.
@@ -23,7 +23,7 @@ __all__ = ["Function", "check_interval", "CHECK_SAMPLES"]
 
 Func = Callable[[np.ndarray], np.ndarray]
 
-#: Grid used to check finiteness (and, in :mod:`core.l1_linear`, convexity).
+#: Grid used to check finiteness (and, in :mod:`sketchwb_core.l1_linear`, convexity).
 CHECK_SAMPLES = 2049
 
 

@@ -8,7 +8,7 @@ Two methods, selected by name (:data:`METHODS`), both on the filtered curve
        :math:`K = (C' \\times C'') / |C'|^3` of :math:`C` (samples with
        :math:`|K|\\,\\ell <` :data:`CURVATURE_ZERO`, :math:`\\ell` the length, count as 0).
     2. Baseline level :math:`j^*`: the C0-constrained levels :math:`C_j`
-       (:meth:`core.multires.Multiresolution.curve`, ``"C0"``) for
+       (:meth:`sketchwb_core.multires.Multiresolution.curve`, ``"C0"``) for
        :math:`j = n-1, \\dots, 0` have :math:`c_j` sign changes; among the counts
        :math:`c_j \\le c` take the largest, :math:`c^*`, and :math:`j^*` the
        coarsest level with :math:`c_{j^*} = c^*` ("the same number of changes
@@ -88,7 +88,7 @@ Defined results (documented behaviour)
   while the neighbours are close together (:func:`drop_spikes`); the result is
   that of the stroke without it.  Runs of several wild samples are not removed.
 * A very short stroke: fewer than 4 distinct points is a
-  :class:`~core.bspline.CurveError` (as :func:`core.fitting.fit_stroke`); from 4
+  :class:`~sketchwb_core.bspline.CurveError` (as :func:`sketchwb_core.fitting.fit_stroke`); from 4
   points on the stroke is segmented (usually no points: the end zones cover it).
 * A stroke drawn back and forth over itself: the reversal is a cusp, a turn
   of 180 degrees, and is proposed as one point; the two halves overlap.
@@ -123,12 +123,12 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from .bspline import BSplineCurve, CurveError
+from .checks import real_number
 from .fitting import DEFAULT_MAX_LEVEL, DUPLICATE_REL_TOL, chord_parameters, fit_stroke
 from .multires import Multiresolution
-from .smoothing import to_uniform_level, tremor_filter
+from .smoothing import tremor_filter
 
 __all__ = [
     "Segmentation",
@@ -136,6 +136,7 @@ __all__ = [
     "DEFAULT_METHOD",
     "segment",
     "segment_stroke",
+    "local_maxima",
     "plane_coordinates",
     "stroke_level",
     "drop_spikes",
@@ -376,14 +377,14 @@ def baseline_level(mr: Multiresolution, changes: int | None = None) -> tuple[int
 def thesis_threshold(graph: np.ndarray, changes: int) -> float:
     """:math:`tr = (1 - d_m) / \\max(c, 1)`, :math:`d_m` the smallest local maximum
     of the normalised graph (module doc); 1.0 when the graph has no maximum."""
-    peaks = _local_maxima(graph)
+    peaks = local_maxima(graph)
     if peaks.size == 0:
         return 1.0
     d_m = float(graph[peaks].min())
     return (1.0 - d_m) / max(int(changes), 1)
 
 
-def _local_maxima(y: np.ndarray) -> np.ndarray:
+def local_maxima(y: np.ndarray) -> np.ndarray:
     """Interior indices where ``y`` rises strictly and does not rise next
     (the first sample of a plateau)."""
     if y.size < 3:
@@ -474,7 +475,7 @@ def _multiscale(
         k = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, bounds.size - 2)
         E = _turning_excess(s, X, h, COARSE_RATIO, bounds[k], bounds[k + 1])
         strength = np.maximum(strength, E)
-        cand = [i for i in _local_maxima(np.r_[0.0, E[1:-1], 0.0]) if inner[i] and E[i] >= lo_turn]
+        cand = [i for i in local_maxima(np.r_[0.0, E[1:-1], 0.0]) if inner[i] and E[i] >= lo_turn]
         ok = []
         for i in cand:
             if E[i] >= hi_turn:
@@ -502,9 +503,9 @@ def segment(
     Parameters
     ----------
     curve : BSplineCurve
-        The curve, usually :func:`core.smoothing.tremor_filter`'s output.  One
+        The curve, usually :func:`sketchwb_core.smoothing.tremor_filter`'s output.  One
         that is not cubic on uniform knots is first refitted
-        (:func:`core.smoothing.to_uniform_level`) for the level analysis.
+        (:meth:`sketchwb_core.multires.Multiresolution.of_curve`) for the level analysis.
     method : {"multiscale", "thesis"}
         See the module doc.
     threshold : float, optional
@@ -518,11 +519,32 @@ def segment(
     Returns
     -------
     Segmentation
+        The proposed parameters and points, the threshold applied, the
+        baseline level, the distance graph and (multiscale) each point's strength.
+
+    Raises
+    ------
+    CurveError
+        For a curve that is not plane or is rational, an unknown method, a
+        threshold that is not a finite number >= 0.
+
+    Notes
+    -----
+    ``"thesis"`` is the rule of thesis 4.6: the distance graph between the
+    curve and its baseline level :math:`j^*` (the coarsest level with the
+    curve's number of curvature sign changes), normalised, thresholded at
+    :math:`tr`, local maxima kept.  ``"multiscale"`` (the default) takes the
+    turning excess of chords at several scales tied to the level spans, fine
+    to coarse, with the pen's slowing down as a cue.  See the module doc for both.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.6 and figures 4.8-4.12.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from core.fitting import fit_stroke
+    >>> from sketchwb_core.fitting import fit_stroke
     >>> xy = np.r_[np.c_[np.linspace(0, 1, 50), np.zeros(50)], np.c_[np.ones(50), np.linspace(0, 1, 50)][1:]]
     >>> seg = segment(fit_stroke(xy, level=5).curve)
     >>> np.round(seg.params, 2).tolist()
@@ -533,14 +555,9 @@ def segment(
     if name not in METHODS:
         raise CurveError(f"unknown segmentation method {method!r}; choose one of {', '.join(METHODS)}")
     if threshold is not None:
-        try:
-            thr = float(threshold)
-        except (TypeError, ValueError):
-            raise CurveError(f"threshold must be a number, got {threshold!r}") from None
-        if not (math.isfinite(thr) and thr >= 0):
-            raise CurveError(f"threshold must be a finite number >= 0, got {threshold!r}")
-    fine, _ = to_uniform_level(curve.require_polynomial("segmentation"))
-    mr = Multiresolution.from_curve(fine)
+        thr = real_number(threshold, "threshold", minimum=0)
+    dec = Multiresolution.of_curve(curve.require_polynomial("segmentation"))
+    fine, mr = dec.refit, dec.multires
     u = _grid(fine)
     c = curvature_sign_changes(fine)
     j_star, _ = baseline_level(mr, c)
@@ -550,7 +567,7 @@ def segment(
     if name == "thesis":
         applied = tr if threshold is None else thr
         tr_graph = applied
-        peaks = [i for i in _local_maxima(graph) if graph[i] >= applied]
+        peaks = [i for i in local_maxima(graph) if graph[i] >= applied]
         a, b = fine.domain
         idx = _nms(u, graph, peaks, MERGE_RADIUS * (b - a))
     else:
@@ -652,7 +669,7 @@ def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int,
             T = None  # unusable: the speed cue is left out
     if X.shape[0] == 0:
         raise CurveError("no points given")
-    # the same repeat rule as core.fitting.clean_points, keeping the times aligned
+    # the same repeat rule as sketchwb_core.fitting.clean_points, keeping the times aligned
     extent = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
     step = np.linalg.norm(np.diff(X, axis=0), axis=1)
     keep = np.r_[True, step > DUPLICATE_REL_TOL * extent]
@@ -684,8 +701,8 @@ def segment_stroke(
 
     The samples lose their consecutive repeats and single wild samples
     (:func:`drop_spikes`), are fitted on level ``level`` (default
-    :func:`stroke_level`) by :func:`core.fitting.fit_stroke`, filtered by
-    :func:`core.smoothing.tremor_filter` (``filter_strength`` levels, default
+    :func:`stroke_level`) by :func:`sketchwb_core.fitting.fit_stroke`, filtered by
+    :func:`sketchwb_core.smoothing.tremor_filter` (``filter_strength`` levels, default
     its discrepancy rule) and segmented by :func:`segment`.  Pen times, if
     given (one per point), feed the multiscale speed cue; times that are not
     finite or go backwards are left out (``info["speed_cue"]`` is then False).

@@ -17,7 +17,7 @@ are canvas pixels with ``y`` growing downwards; pressure is in ``[0, 1]``
 
 Anything else - a sample outside a stroke, a non-number, a missing header, a
 stroke without samples or an unclosed brace - is a
-:class:`~core.bspline.CurveError` naming the file and line.
+:class:`~sketchwb_core.bspline.CurveError` naming the file and line.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Evaluation is linear in the poles, so the fractional-level curve
 :math:`f^{j+t} = (1 - t) f^j + t f^{j+1}` (thesis 4.5) evaluated at fixed
 display parameters is the same blend of the two integer levels' display
 points.  :class:`LevelSlider` evaluates each integer level once, when the slider
-first reaches it, and every later step costs one blend of two ``(N, d)`` arrays:
+first reaches it, and every further step costs one blend of two ``(N, d)`` arrays:
 a few microseconds for a thousand display points, whatever the pole count.
 """
 
@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from .bspline import BSplineCurve, CurveError
+from .bspline import BSplineCurve
+from .checks import real_number, whole_number
 from .multires import Multiresolution, parse_continuity, poles_to_curve
 
 __all__ = ["LevelSlider"]
@@ -34,11 +35,10 @@ class LevelSlider:
     """
 
     def __init__(self, mr: Multiresolution, n_points: int = 1000, continuity: str = "none"):
-        if n_points < 2:
-            raise CurveError(f"a slider needs at least 2 display points, got {n_points}")
+        n = whole_number(n_points, "the number of display points", minimum=2)
         self.mr = mr
         self.continuity = parse_continuity(continuity)
-        self.u = np.linspace(0.0, 1.0, int(n_points))
+        self.u = np.linspace(0.0, 1.0, n)
         self._points: dict[int, np.ndarray] = {}
 
     def _level_points(self, j: int) -> np.ndarray:
@@ -50,10 +50,7 @@ class LevelSlider:
 
     def points(self, level: float) -> np.ndarray:
         """Display points ``(n_points, d)`` of the curve at the real ``level``."""
-        L = float(level)
-        lo, hi = self.mr.lowest, self.mr.finest
-        if not (math.isfinite(L) and lo <= L <= hi):
-            raise CurveError(f"level must be a number in [{lo}, {hi}], got {level!r}")
+        L = real_number(level, "level", self.mr.lowest, self.mr.finest)
         j = math.floor(L)
         t = L - j
         if t == 0.0:

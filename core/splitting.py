@@ -27,14 +27,15 @@ parametrisation.  Rational curves are split in homogeneous coordinates.
 Smoothing one segment
 ---------------------
 :func:`smooth_segment` refits the segment onto a uniform level curve on its
-own range (:func:`core.smoothing.to_uniform_level`: the L2 projection that
-keeps its end points and end derivatives exactly; its deviation is reported),
-decomposes it (:class:`core.multires.Multiresolution`) and takes the
+own range and decomposes it (:meth:`sketchwb_core.multires.Multiresolution.of_curve`:
+the L2 projection that keeps its end points and end derivatives exactly; its
+deviation is reported), and takes the
 fractional level :math:`L = j + t`,
 :math:`f^{j+t} = (1 - t) P^{j+1} c^j + t\\, c^{j+1}` (thesis 4.5), where
 :math:`c^j, c^{j+1}` are the L2-nearest level poles meeting the end
-conditions (:func:`core.multires.constrain_ends`, thesis 4.7).  The end
-conditions are taken from the *neighbours*, not from the segment itself:
+conditions (:func:`sketchwb_core.multires.constrain_ends`, thesis 4.7).  The end
+conditions are taken from the *neighbours*, not from the segment itself
+(:func:`join_conditions`):
 
 * ``"C0"``: the segment starts at the previous segment's end point and ends at
   the next one's start point.  Both are poles, so the joins stay joined
@@ -66,10 +67,10 @@ import numpy as np
 
 from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, uniform_knots
-from .deviation import parametric_deviation
+from .checks import real_number, whole_number
+from .distance_estimate import estimate_parametric_distance
 from .knot_insertion import from_homogeneous, homogeneous, insert_knot
 from .multires import CONTINUITY_ORDER, Multiresolution, constrain_ends, parse_continuity
-from .smoothing import to_uniform_level
 
 __all__ = [
     "insert_knot",
@@ -77,6 +78,7 @@ __all__ = [
     "join_segments",
     "smooth_segment",
     "segment_level",
+    "join_conditions",
     "SegmentSmoothing",
     "JOIN_TOL",
     "MIN_SEPARATION",
@@ -118,7 +120,7 @@ def split_curve(curve: BSplineCurve, params: Sequence[float]) -> list[BSplineCur
         Any clamped curve (rational ones too).
     params : sequence of float
         Distinct parameters strictly inside the curve's range, any order
-        (e.g. :attr:`core.segmentation.Segmentation.params`).
+        (e.g. :attr:`sketchwb_core.segmentation.Segmentation.params`).
 
     Returns
     -------
@@ -127,9 +129,25 @@ def split_curve(curve: BSplineCurve, params: Sequence[float]) -> list[BSplineCur
         ends), equal to ``curve`` there; consecutive segments share their join
         pole.
 
+    Raises
+    ------
+    CurveError
+        For what is not a curve, and for parameters that are not finite
+        numbers, lie outside ``(a, b)`` or are not distinct.
+
+    Notes
+    -----
+    Each parameter is inserted until it has multiplicity ``p`` (Boehm's knot
+    insertion, module doc): the representation changes, not the curve.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.6 (splitting at the feature points).
+    L. Piegl, W. Tiller, The NURBS Book, 2nd ed., 1997, A5.1.
+
     Examples
     --------
-    >>> from core.bspline import BSplineCurve, uniform_knots
+    >>> from sketchwb_core.bspline import BSplineCurve, uniform_knots
     >>> c = BSplineCurve(3, uniform_knots(4), [[0, 0], [1, 2], [2, -1], [3, 2], [4, 0], [5, 1], [6, 0]])
     >>> [s.domain for s in split_curve(c, [0.3, 0.6])]
     [(0.0, 0.3), (0.3, 0.6), (0.6, 1.0)]
@@ -224,15 +242,32 @@ class SegmentSmoothing:
 
 def segment_level(segment: BSplineCurve) -> int:
     """Finest level of the segment's refit (the top of its level slider)."""
-    fine, _ = to_uniform_level(segment.require_polynomial("segment smoothing"))
-    return Multiresolution.from_curve(fine).finest
+    return Multiresolution.of_curve(segment.require_polynomial("segment smoothing")).multires.finest
 
 
-def _join_conditions(
-    segs: list[BSplineCurve], i: int, r: int
+def join_conditions(
+    segs: Sequence[BSplineCurve], i: int, r: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Derivatives 0..r at both ends of segment ``i`` from its neighbours (or
-    itself at the ends of the chain), scaled to the segment's range as [0, 1]."""
+    """End conditions of segment ``i`` taken from its neighbours (module doc).
+
+    Parameters
+    ----------
+    segs : sequence of BSplineCurve
+        Consecutive, joined segments.
+    i : int
+        The segment.
+    r : int
+        Highest derivative kept: 0 (C0) or 1 (C1).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        ``left`` and ``right``, each ``(r + 1, d)``: the join point and the
+        derivatives 1..r there, from the previous and the next segment (the
+        segment's own at the ends of the chain), scaled to the segment's range
+        as ``[0, 1]`` (:math:`h^d S^{(d)}`, ``h`` its length), as
+        :func:`sketchwb_core.multires.constrain_ends` takes them.
+    """
     seg = segs[i]
     a, b = seg.domain
     h = b - a
@@ -272,15 +307,44 @@ def smooth_segment(
     SegmentSmoothing
         The new segments, the refit's level and deviation, and the deviation
         of the smoothed segment from the original one: the largest distance at
-        equal parameters, an upper bound of the geometric (Hausdorff) distance.
+        equal parameters (a dense-sample estimate), an upper bound of the
+        geometric (Hausdorff) distance.
+
+    Raises
+    ------
+    CurveError
+        For segments that do not meet, rational segments, an index out of
+        range, a continuity other than C0/C1, a level outside ``[0, n]``.
+
+    Notes
+    -----
+    .. math::
+
+        \\tilde S_i = (1 - t)\\, P^{j+1} c^j + t\\, c^{j+1}, \\qquad L = j + t,
+
+    with :math:`c^j` the L2-nearest level-:math:`j` poles whose end
+    conditions are the neighbours' (:func:`join_conditions`).
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.5, 4.7 and ch. 5 (local simplification,
+    figures 5.12-5.14).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sketchwb_core.fitting import fit_stroke
+    >>> t = np.linspace(0.0, 1.0, 300)
+    >>> stroke = fit_stroke(np.c_[t, np.abs(np.sin(3 * t))], level=5).curve
+    >>> segs = split_curve(stroke, [0.4, 0.7])
+    >>> out = smooth_segment(segs, 1, 1.5, "C1")
+    >>> out.segments[1].n_poles, out.segments[1].domain
+    (7, (0.4, 0.7))
+    >>> bool(np.array_equal(out.segments[1].poles[0], segs[0].poles[-1]))   # joined exactly
+    True
     """
     segs = _check_chain(segments)
-    try:
-        i = int(index)
-    except (TypeError, ValueError):
-        raise CurveError(f"segment index must be an integer, got {index!r}") from None
-    if i != index or not (0 <= i < len(segs)):
-        raise CurveError(f"segment index must be in 0..{len(segs) - 1}, got {index!r}")
+    i = whole_number(index, "segment index", 0, len(segs) - 1)
     cont = parse_continuity(continuity)
     if cont not in ("C0", "C1"):
         raise CurveError(f"a segment is smoothed with C0 or C1 continuity to its neighbours, got {continuity!r}")
@@ -289,15 +353,10 @@ def smooth_segment(
     for k in (i - 1, i + 1):
         if 0 <= k < len(segs):
             segs[k].require_polynomial("segment smoothing")
-    fine, refit_dev = to_uniform_level(seg)
-    mr = Multiresolution.from_curve(fine)
-    try:
-        L = float(level)
-    except (TypeError, ValueError):
-        raise CurveError(f"level must be a number, got {level!r}") from None
-    if not (math.isfinite(L) and 0.0 <= L <= mr.finest):
-        raise CurveError(f"level must be a number in [0, {mr.finest}] for this segment, got {level!r}")
-    left, right = _join_conditions(segs, i, r)
+    dec = Multiresolution.of_curve(seg)
+    mr = dec.multires
+    L = real_number(level, "level", 0, mr.finest)
+    left, right = join_conditions(segs, i, r)
     j = math.floor(L)
     t = L - j
     cj = constrain_ends(mr.levels[j], j, r, left, right)
@@ -319,6 +378,6 @@ def smooth_segment(
         level=L,
         continuity=cont,
         finest_level=mr.finest,
-        refit_deviation=float(refit_dev),
-        deviation=parametric_deviation(new, seg),
+        refit_deviation=dec.refit_deviation,
+        deviation=estimate_parametric_distance(new, seg),
     )

@@ -10,8 +10,8 @@ level.  This module is that state, without any GUI, so that it can be tested:
 
 * :class:`StrokeModel` - one recorded stroke, analysed once: samples (with
   times and pressure when given), closing of nearly closed strokes
-  (:func:`close_points`), :func:`core.segmentation.segment_stroke` (fit,
-  tremor filter, segmentation), the exact split (:func:`core.splitting.split_curve`)
+  (:func:`close_points`), :func:`sketchwb_core.segmentation.segment_stroke` (fit,
+  tremor filter, segmentation), the exact split (:func:`sketchwb_core.splitting.split_curve`)
   and, per segment, the refit and its multiresolution decomposition (cached),
   so that a slider step costs a constrained solve of a few poles.
 * :class:`StrokeState` - what the user chose for one stroke: the accepted
@@ -22,10 +22,10 @@ level.  This module is that state, without any GUI, so that it can be tested:
   finer, continuity, removed split point, deleted stroke) is one step;
   undo and redo are unlimited.
 
-Smoothing a segment (same construction as :func:`core.splitting.smooth_segment`,
+Smoothing a segment (same construction as :func:`sketchwb_core.splitting.smooth_segment`,
 cached): segment :math:`S_i` on :math:`[u_i, u_{i+1}]` is refitted onto a
-uniform level curve (:func:`core.smoothing.to_uniform_level`), decomposed, and
-taken at the real level :math:`L = j + t`:
+uniform level curve and decomposed (:meth:`sketchwb_core.multires.Multiresolution.of_curve`),
+and taken at the real level :math:`L = j + t`:
 
 .. math::
 
@@ -60,10 +60,10 @@ import numpy as np
 
 from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, uniform_knots
+from .checks import real_number
 from .multires import Multiresolution, constrain_ends
 from .segmentation import Segmentation, segment_stroke
-from .smoothing import to_uniform_level
-from .splitting import _join_conditions, split_curve
+from .splitting import join_conditions, split_curve
 
 __all__ = [
     "StrokeModel",
@@ -144,8 +144,9 @@ class _Piece:
 
     def __init__(self, seg: BSplineCurve):
         self.segment = seg
-        fine, self.refit_deviation = to_uniform_level(seg.require_polynomial("segment smoothing"))
-        self.mr = Multiresolution.from_curve(fine)
+        dec = Multiresolution.of_curve(seg.require_polynomial("segment smoothing"))
+        self.refit_deviation = dec.refit_deviation
+        self.mr = dec.multires
         self.finest = self.mr.finest
         self._poles: dict[tuple[int, int], np.ndarray] = {}
 
@@ -251,12 +252,10 @@ class StrokeModel:
         piece = pieces[i]
         if continuity not in CONTINUITIES:
             raise CurveError(f"continuity must be one of {', '.join(CONTINUITIES)}, got {continuity!r}")
-        L = float(level)
-        if not (math.isfinite(L) and 0.0 <= L <= piece.finest):
-            raise CurveError(f"level must be in [0, {piece.finest}] for segment {i + 1}, got {level!r}")
+        L = real_number(level, f"the level of segment {i + 1}", 0, piece.finest)
         r = CONTINUITIES.index(continuity)
         segs = [p.segment for p in pieces]
-        left, right = _join_conditions(segs, i, r)  # from the unsmoothed neighbours
+        left, right = join_conditions(segs, i, r)  # from the unsmoothed neighbours
         j = math.floor(L)
         t = L - j
         cj = piece.level_poles(j, r, left, right)
@@ -468,12 +467,7 @@ class SketchSession:
         k = self._stroke(stroke)
         st = self.states[k]
         i = self._segment(st, segment)
-        try:
-            L = float(level)
-        except (TypeError, ValueError):
-            raise CurveError(f"level must be a number, got {level!r}") from None
-        if not math.isfinite(L):
-            raise CurveError(f"level must be finite, got {level!r}")
+        L = real_number(level, "level")
         fin = self.models[k].finest_levels(st.params)
         L = round(L, 9)
         if i is None:

@@ -38,7 +38,7 @@ index :math:`k`, so
 
 the bound of The NURBS Book (5.4: for a non-rational curve a removal that
 passes the check with ``TOL = d`` moves no point more than ``d``).  The bound
-returned here is the middle term, computed by re-insertion (:mod:`core.knot_insertion`).
+returned here is the middle term, computed by re-insertion (:mod:`sketchwb_core.knot_insertion`).
 Rational curves are processed in homogeneous space; there the check uses the
 book's :math:`TOL = d\\, w_{min} / (1 + |P|_{max})` so that the Euclidean
 deviation stays below ``d`` (:func:`rational_tolerance`).
@@ -58,7 +58,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bspline import BSplineCurve, CurveError
-from .knot_insertion import _insert_once, from_homogeneous, homogeneous
+from .checks import real_number, whole_number
+from .knot_insertion import from_homogeneous, homogeneous, insert_once
 
 __all__ = [
     "RemovalStep",
@@ -114,13 +115,60 @@ class TillerResult:
 
 
 def interior_knots(curve: BSplineCurve) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct interior knot values and their multiplicities."""
+    """Distinct interior knot values and their multiplicities.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Any curve.
+
+    Returns
+    -------
+    values : numpy.ndarray
+        The distinct knots strictly inside the domain, increasing.
+    multiplicities : numpy.ndarray of int
+        How often each occurs in ``curve.knots``.
+
+    Notes
+    -----
+    The candidates of knot removal (thesis 2.6): one copy of each distinct
+    interior knot.
+
+    Examples
+    --------
+    >>> from sketchwb_core.knot_insertion import insert_knot
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> vals, mults = interior_knots(insert_knot(c, 0.5))
+    >>> vals.tolist(), mults.tolist()
+    ([0.5], [2])
+    """
     vals, mults = curve.unique_knots()
     return vals[1:-1], mults[1:-1]
 
 
 def rational_tolerance(curve: BSplineCurve, d: float) -> float:
-    """The NURBS Book's homogeneous tolerance :math:`d\\, w_{min}/(1 + |P|_{max})`."""
+    """The NURBS Book's homogeneous tolerance :math:`d\\, w_{min}/(1 + |P|_{max})`.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        The curve whose knots are to be removed.
+    d : float
+        A Euclidean distance.
+
+    Returns
+    -------
+    float
+        ``d`` itself for a non-rational curve; for a rational one the
+        tolerance on the homogeneous poles that keeps the Euclidean
+        deviation below ``d`` (The NURBS Book 5.4; thesis 2.6).
+
+    Examples
+    --------
+    >>> arc = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[1, 0], [1, 1], [0, 1]], [1, 2**-0.5, 1])
+    >>> round(rational_tolerance(arc, 0.1), 6)
+    0.029289
+    """
     if curve.weights is None:
         return float(d)
     wmin = float(np.min(curve.weights))
@@ -130,10 +178,7 @@ def rational_tolerance(curve: BSplineCurve, d: float) -> float:
 
 def _knot_position(curve: BSplineCurve, u) -> tuple[float, int, int]:
     """``(value, r, s)``: the knot, the index of its last copy, its multiplicity."""
-    try:
-        u = float(u)
-    except (TypeError, ValueError):
-        raise CurveError(f"the knot to remove must be a number, got {u!r}") from None
+    u = real_number(u, "the knot to remove")
     t = curve.knots
     a, b = curve.domain
     s = int(np.count_nonzero(t == u))
@@ -180,8 +225,37 @@ def _remove_once(p: int, t: np.ndarray, pw: np.ndarray, u: float, r: int, s: int
 def removal_step(curve: BSplineCurve, u) -> RemovalStep:
     """Remove one copy of the interior knot ``u`` by A5.8's formulas, whatever the error.
 
-    This is the thesis's "standard" removal (2.6).  The returned
-    :attr:`RemovalStep.bound` bounds the deviation :math:`\\max_u |C - \\tilde C|`.
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Any degree and multiplicity; rational curves in homogeneous space.
+    u : float
+        An interior knot value of ``curve``.
+
+    Returns
+    -------
+    RemovalStep
+        The curve with one pole less, A5.8's check, the bound
+        :attr:`RemovalStep.bound` of the deviation
+        :math:`\\max_u \\lVert C - \\tilde C \\rVert`, the changed pole and its support.
+
+    Raises
+    ------
+    CurveError
+        When ``u`` is not a number, not a knot, or an end of the domain.
+
+    Notes
+    -----
+    Thesis 2.6, "standard knot removal" (eq. 5.29 of The NURBS Book, see the
+    module doc); the bound comes from re-inserting ``u`` (module doc, *Error
+    bound*).
+
+    Examples
+    --------
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> st = removal_step(c, 0.5)
+    >>> st.curve.n_poles, st.changed_pole, st.support
+    (4, 2, (0.0, 1.0))
     """
     u, r, s = _knot_position(curve, u)
     p = curve.degree
@@ -191,7 +265,7 @@ def removal_step(curve: BSplineCurve, u) -> RemovalStep:
     t2, q, check = _remove_once(p, t, pw, u, r, s)
     new = from_homogeneous(p, t2, q, rational)
     # Bound by re-insertion: the new curve on the old knots differs in one pole.
-    t3, back = _insert_once(p, t2, q, u)
+    t3, back = insert_once(p, t2, q, u)
     diff = np.linalg.norm(back - pw, axis=1)
     k = int(np.argmax(diff))
     scale = 1.0
@@ -208,12 +282,62 @@ def removal_step(curve: BSplineCurve, u) -> RemovalStep:
 
 
 def removal_bound(curve: BSplineCurve, u) -> float:
-    """Bound of the deviation caused by removing one copy of ``u`` (see module doc)."""
+    """Bound of the deviation caused by removing one copy of ``u`` (module doc, *Error bound*).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Any degree and multiplicity.
+    u : float
+        An interior knot value of ``curve``.
+
+    Returns
+    -------
+    float
+        The :attr:`RemovalStep.bound` of :func:`removal_step`: zero for a
+        knot that was inserted.
+
+    Raises
+    ------
+    CurveError
+        As :func:`removal_step`.
+
+    Notes
+    -----
+    Thesis 2.6, standard removal; The NURBS Book 5.4.
+
+    Examples
+    --------
+    >>> from sketchwb_core.knot_insertion import insert_knot
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> removal_bound(insert_knot(c, 0.25), 0.25) < 1e-15
+    True
+    """
     return removal_step(curve, u).bound
 
 
 def removal_bounds(curve: BSplineCurve) -> tuple[np.ndarray, np.ndarray]:
-    """Every distinct interior knot and the bound of removing one copy of it (A9.8)."""
+    """Every distinct interior knot and the bound of removing one copy of it (A9.8).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        Any curve.
+
+    Returns
+    -------
+    values, bounds : numpy.ndarray
+        As :func:`interior_knots`, with :func:`removal_bound` of each (the
+        ranking of knot removal, thesis 2.6).
+
+    Examples
+    --------
+    >>> from sketchwb_core.knot_insertion import insert_knot
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> vals, bounds = removal_bounds(insert_knot(c, 0.25))
+    >>> vals.tolist(), bool(bounds[0] < 1e-15 < bounds[1])
+    ([0.25, 0.5], True)
+    """
     vals, _ = interior_knots(curve)
     return vals, np.array([removal_step(curve, v).bound for v in vals])
 
@@ -240,13 +364,33 @@ def remove_knot(curve: BSplineCurve, u, num: int = 1, tol: float | None = None) 
     TillerResult
         ``removed`` copies were removed; ``bound`` is the sum of the step bounds,
         a bound of the deviation from the input curve.
+
+    Raises
+    ------
+    CurveError
+        When ``u`` is not an interior knot, ``num`` is not a whole number in
+        ``[0, multiplicity]``, or ``tol`` is negative or not finite.
+
+    Notes
+    -----
+    Thesis 2.6, "standard knot removal"; The NURBS Book A5.8.
+
+    Examples
+    --------
+    >>> from sketchwb_core.knot_insertion import insert_knot
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> r = remove_knot(insert_knot(c, 0.25, 2), 0.25, num=2)
+    >>> r.removed, r.curve.n_poles, bool(r.bound < 1e-12)
+    (2, 5, True)
+    >>> remove_knot(c, 0.5, tol=0.1).removed
+    0
     """
     u, r, s = _knot_position(curve, u)
-    num = int(num)
-    if num < 0 or num > s:
+    num = whole_number(num, "num", minimum=0)
+    if num > s:
         raise CurveError(f"knot {u:g} has multiplicity {s}; cannot remove it {num} times")
-    if tol is not None and not (np.isfinite(tol) and tol >= 0):
-        raise CurveError(f"the tolerance must be a finite number >= 0, got {tol!r}")
+    if tol is not None:
+        tol = real_number(tol, "the tolerance", minimum=0)
     check_tol = None if tol is None else rational_tolerance(curve, tol)
     out, steps, total = curve, [], 0.0
     for _ in range(num):
@@ -270,13 +414,39 @@ def remove_knots_bounded(curve: BSplineCurve, tol: float, end_order: int = 0) ->
 
     Parameters
     ----------
+    curve : BSplineCurve
+        Any degree and multiplicity; rational curves in homogeneous space.
+    tol : float
+        The distance the accumulated bound may reach, ``>= 0``.
     end_order : int
         Keep the end derivatives up to this order (0: end points, 1: also the
         end tangents); a removal that changes pole ``k <= end_order`` or
         ``k >= n - 1 - end_order`` is not taken.
+
+    Returns
+    -------
+    TillerResult
+        ``bound`` is the largest accumulated bound over the original spans,
+        at most ``tol``.
+
+    Raises
+    ------
+    CurveError
+        When ``tol`` is negative or not finite.
+
+    Notes
+    -----
+    Thesis 2.6 (standard removal, repeated); The NURBS Book 9.4.4, A9.8/A9.9.
+
+    Examples
+    --------
+    >>> from sketchwb_core.knot_insertion import insert_knot
+    >>> c = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [[0, 0], [1, 2], [2, 2], [3, 1], [4, 0]])
+    >>> r = remove_knots_bounded(insert_knot(c, 0.25, 2), 1e-9)
+    >>> r.removed, r.curve.n_poles
+    (2, 5)
     """
-    if not (np.isfinite(tol) and tol >= 0):
-        raise CurveError(f"the tolerance must be a finite number >= 0, got {tol!r}")
+    tol = real_number(tol, "the tolerance", minimum=0)
     breaks = np.unique(curve.knots)
     err = np.zeros(breaks.size - 1)
     out, steps, worst = curve, [], 0.0

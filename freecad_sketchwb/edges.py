@@ -2,8 +2,10 @@
 
 Every function takes a build123d ``Edge``, a cadquery ``Edge`` or a raw
 ``OCP.TopoDS.TopoDS_Edge`` and returns the caller's own type (and the edge's
-orientation).  The edge's curve goes through the exact OpenCASCADE bridge
-(:mod:`freecad_sketchwb.occ`), the numerics through :mod:`core`::
+orientation).  Each one converts the edge's curve through the exact
+OpenCASCADE bridge (:func:`freecad_sketchwb.occ.convert_edge`), calls the
+numerics of :mod:`sketchwb_core`, and converts the result back
+(:func:`freecad_sketchwb.occ.to_edge`, :func:`freecad_sketchwb.occ.wrap_like`)::
 
     import build123d as bd
     from freecad_sketchwb.edges import smooth_edge
@@ -14,34 +16,25 @@ orientation).  The edge's curve goes through the exact OpenCASCADE bridge
 Levels
 ------
 The smoothing levels are those of the thesis (4.5): a curve is refitted onto
-a uniform cubic with ``2**n + 3`` poles (:func:`core.smoothing.to_uniform_level`,
+a uniform cubic with ``2**n + 3`` poles (:meth:`sketchwb_core.multires.Multiresolution.of_curve`,
 exact when it already is one), ``n`` its *finest* level; a real level ``L`` in
 ``[0, n]`` gives :math:`f^{j+t} = (1 - t) f^j + t f^{j+1}` on the knots of
 level :math:`\\lceil L \\rceil`.  A CAD edge's ``n`` depends on its curve, so a
-*negative* level counts down from it: ``level=-1.5`` is ``n - 1.5``.
+*negative* level counts down from it: ``level=-1.5`` is ``n - 1.5``
+(:func:`sketchwb_core.smoothing.resolve_level`).
 
 Edges that are not B-splines
 ----------------------------
 Lines, circles, conics and Bezier curves are converted exactly (conics to
 rational B-splines, which the smoothing refits); offset and other curves only
 with ``approx_tol`` (the approximation must stay within it), otherwise they
-are refused with a :class:`~core.bspline.CurveError` naming the curve type.
+are refused with a :class:`~sketchwb_core.bspline.CurveError` naming the curve type.
 
 Segmentation and knot removal
 -----------------------------
-:func:`segment_edge` and :func:`remove_knots_edge` call the core modules
-``core.segmentation`` and ``core.knot_removal``.  Until those exist they raise
-:class:`FeatureNotAvailable` (a :class:`~core.bspline.CurveError` and a
-:class:`NotImplementedError`).  The calls they make (the contract for those
-modules):
-
-* ``core.segmentation.segment(curve, **options)`` returns the split
-  parameters in the curve's domain: a sequence of numbers, or an object with
-  a ``params`` attribute;
-* ``core.knot_removal.remove_knots(curve, count=None, tol=None[, continuity])``
-  returns a :class:`~core.bspline.BSplineCurve` with the same end points, or
-  an object with a ``curve`` attribute (``continuity`` is passed when the
-  function takes it).
+:func:`segment_edge` calls :func:`sketchwb_core.segmentation.segment` on the edge's
+curve in the coordinates of its plane; :func:`remove_knots_edge` calls
+:func:`sketchwb_core.knot_removal.remove_knots`.
 
 References
 ----------
@@ -51,52 +44,32 @@ L. Chieppa, thesis (2009), 4.5 (levels, fractional levels), 4.6
 
 from __future__ import annotations
 
-import importlib
-import inspect
-import math
 from dataclasses import dataclass
-from types import ModuleType
 from typing import Any, Sequence
 
 import numpy as np
 
-from core.bspline import BSplineCurve, CurveError
-from core.deviation import hausdorff_deviation
-from core.fitting import fit_stroke
-from core.multires import CONTINUITY_ORDER, Multiresolution, parse_continuity
-from core.smoothing import SmoothResult, to_uniform_level, tremor_filter
+from sketchwb_core.bspline import BSplineCurve, CurveError
+from sketchwb_core.checks import real_number
+from sketchwb_core.fitting import fit_stroke
+from sketchwb_core.knot_removal import remove_knots
+from sketchwb_core.segmentation import plane_coordinates, segment
+from sketchwb_core.smoothing import SmoothResult, smooth, tremor_filter
 
 __all__ = [
-    "FeatureNotAvailable",
     "SegmentedEdge",
     "EdgeSmoothing",
     "edge_to_curve",
     "curve_to_edge",
     "smooth_edge",
     "smooth_edge_result",
-    "smooth_curve",
-    "smooth_to_tolerance",
-    "resolve_level",
     "fit_edge",
     "split_edge",
     "segment_edge",
     "remove_knots_edge",
-    "remove_knots_curve",
-    "knot_removal_available",
-    "segmentation_available",
-    "SEARCH_BISECTIONS",
 ]
 
-#: Bisection steps on the fractional part in :func:`smooth_to_tolerance`
-#: (the level is found to ``2**-6`` of a level).
-SEARCH_BISECTIONS = 6
-
-
-class FeatureNotAvailable(CurveError, NotImplementedError):
-    """An operation whose core module does not exist yet in this version."""
-
-
-def _occ() -> ModuleType:
+def _occ() -> Any:
     try:
         from . import occ
     except ImportError as err:
@@ -124,8 +97,21 @@ def edge_to_curve(edge: Any, approx_tol: float | None = None) -> BSplineCurve:
         3-D poles; on the edge's parameter range for B-spline edges (a trimmed
         edge gives the used part only, a periodic curve is unperiodized); in
         the direction of the edge's underlying curve.
+
+    Raises
+    ------
+    CurveError
+        For what is not an edge, and for a curve without an exact B-spline
+        form when ``approx_tol`` is not given (or not met).
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> c = edge_to_curve(bd.Edge.make_line((0, 0, 0), (4, 3, 0)))
+    >>> c.degree, c.poles.tolist(), c.domain
+    (1, [[0.0, 0.0, 0.0], [4.0, 3.0, 0.0]], (0.0, 5.0))
     """
-    return _occ().edge_curve(edge, approx_tol).curve
+    return _occ().convert_edge(edge, approx_tol).curve
 
 
 def curve_to_edge(curve: BSplineCurve, like: Any = None) -> Any:
@@ -139,133 +125,32 @@ def curve_to_edge(curve: BSplineCurve, like: Any = None) -> Any:
         The result's type: an edge (its type and orientation are copied), a
         class (``build123d.Edge``, ``cadquery.Edge``), or ``None`` for a raw
         ``TopoDS_Edge``.
-    """
-    occ = _occ()
-    return occ.wrap_like(occ.make_edge(curve), like)
 
-
-# -------------------------------------------------------------- smoothing
-def resolve_level(level: float, finest: int) -> float:
-    """The real level meant by ``level`` for a curve whose finest level is ``finest``.
-
-    ``level >= 0`` is absolute and must not exceed ``finest``; ``level < 0``
-    counts down from ``finest`` (clipped at 0).
-    """
-    try:
-        L = float(level)
-    except (TypeError, ValueError):
-        raise CurveError(f"level must be a number, got {level!r}") from None
-    if not math.isfinite(L):
-        raise CurveError(f"level must be finite, got {level!r}")
-    if L < 0:
-        return max(0.0, finest + L)
-    if L > finest:
-        raise CurveError(
-            f"level {L:g} is finer than the curve's finest level {finest}; "
-            "give a level in [0, finest] or a negative one (levels below the finest)"
-        )
-    return L
-
-
-def _lowest_level(continuity: str) -> int:
-    """Coarsest level on which the end conditions fit (C2 fixes 3 poles an end: level 2)."""
-    return 2 if CONTINUITY_ORDER[continuity] >= 2 else 0
-
-
-def _result(mr: Multiresolution, source: BSplineCurve, L: float, cont: str, refit_dev: float) -> SmoothResult:
-    out = mr.curve(L, cont)
-    return SmoothResult(
-        curve=out,
-        level=float(L),
-        continuity=cont,
-        finest_level=mr.finest,
-        refit_deviation=refit_dev,
-        deviation=hausdorff_deviation(out, source),
-    )
-
-
-def smooth_curve(curve: BSplineCurve, level: float, continuity: str = "C0") -> SmoothResult:
-    """:func:`core.smoothing.smooth` with negative levels counted down from the finest.
-
-    The result's ``deviation`` is the Hausdorff distance from ``curve``.
-    """
-    cont = parse_continuity(continuity)
-    fine, refit_dev = to_uniform_level(curve)
-    mr = Multiresolution.from_curve(fine)
-    return _result(mr, curve, resolve_level(level, mr.finest), cont, refit_dev)
-
-
-class _ParametricDistance:
-    """:math:`\\max_k \\lVert c(u_k) - C(u_k) \\rVert` on a fixed dense grid, with
-    the samples of ``C`` computed once.  An upper bound of the Hausdorff
-    distance (every point of one curve has a point of the other that close)."""
-
-    def __init__(self, source: BSplineCurve, spans: int):
-        n = int(min(400_000, max(8192, 64 * spans)))
-        self.u = np.linspace(*source.domain, n)
-        self.ref = source(self.u)
-
-    def __call__(self, c: BSplineCurve) -> float:
-        return float(np.max(np.linalg.norm(c(self.u) - self.ref, axis=1)))
-
-
-def smooth_to_tolerance(
-    curve: BSplineCurve, tol: float, continuity: str = "C1", level: float | None = None
-) -> SmoothResult:
-    """The smoothest level whose curve stays within ``tol`` of ``curve``.
-
-    With ``level`` given, that level (see :func:`resolve_level`) is taken and
-    the caller checks the deviation.  Otherwise the integer levels are walked
-    down from the finest, with :math:`d(L) = \\max_u \\lVert f^L(u) - C(u)\\rVert`
-    (the parametric distance on a dense grid: an upper bound of the Hausdorff
-    distance, and how far each point of the curve moves), to the first ``j``
-    with :math:`d(j) > tol`; between ``j`` and ``j + 1`` the fractional level
-    is found by :data:`SEARCH_BISECTIONS` bisection steps (:math:`d` is
-    continuous in the level; the walk stops at the first failure, so a
-    non-monotone :math:`d` can only make the result less smooth, never take it
-    outside ``tol``).  The result's ``deviation`` is the Hausdorff distance.
+    Returns
+    -------
+    edge
+        On the same poles, knots (as unique knots and multiplicities) and
+        weights: ``edge_to_curve`` of it gives ``curve`` back.
 
     Raises
     ------
     CurveError
-        When even the refit (the finest level) is farther than ``tol``.
+        For a degree OpenCASCADE does not take.
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> from sketchwb_core.bspline import BSplineCurve, uniform_knots
+    >>> bezier = BSplineCurve(3, uniform_knots(1), [[0, 0], [1, 2], [3, 2], [4, 0]])
+    >>> e = curve_to_edge(bezier, like=bd.Edge)
+    >>> type(e).__name__, tuple(e.end_point())
+    ('Edge', (4.0, 0.0, 0.0))
     """
-    t = float(tol)
-    if not (math.isfinite(t) and t > 0):
-        raise CurveError(f"the tolerance must be a positive distance, got {tol!r}")
-    cont = parse_continuity(continuity)
-    if cont == "none":
-        raise CurveError("an edge must keep its end points: use continuity C0, C1 or C2")
-    fine, refit_dev = to_uniform_level(curve)
-    mr = Multiresolution.from_curve(fine)
-    if level is not None:
-        return _result(mr, curve, resolve_level(level, mr.finest), cont, refit_dev)
-    if refit_dev > t:
-        raise CurveError(
-            f"the curve cannot be refitted onto a uniform level within the tolerance "
-            f"(refit deviation {refit_dev:.3g} > {t:.3g})"
-        )
-    dist = _ParametricDistance(curve, max(2**mr.finest, np.unique(curve.knots).size - 1))
-    best = float(mr.finest)
-    if dist(mr.curve(best, cont)) > t:  # C2 at the finest level still only keeps C1 of the refit
-        raise CurveError(f"the finest level already deviates more than {t:.3g}")
-    failed = None
-    for j in range(mr.finest - 1, _lowest_level(cont) - 1, -1):
-        if dist(mr.curve(j, cont)) > t:
-            failed = j
-            break
-        best = float(j)
-    if failed is not None:
-        lo, hi = float(failed), best
-        for _ in range(SEARCH_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if dist(mr.curve(mid, cont)) <= t:
-                best = hi = mid
-            else:
-                lo = mid
-    return _result(mr, curve, best, cont, refit_dev)
+    occ = _occ()
+    return occ.wrap_like(occ.to_edge(curve), like)
 
 
+# -------------------------------------------------------------- smoothing
 @dataclass(frozen=True)
 class EdgeSmoothing:
     """Result of :func:`smooth_edge_result`: the edge and the numbers behind it."""
@@ -279,12 +164,39 @@ class EdgeSmoothing:
 def smooth_edge_result(
     edge: Any, level: float, continuity: str = "C0", approx_tol: float | None = None
 ) -> EdgeSmoothing:
-    """:func:`smooth_edge` with the source curve, level and deviation."""
+    """:func:`smooth_edge` with the source curve, level and deviation.
+
+    Parameters
+    ----------
+    edge, level, continuity, approx_tol
+        As :func:`smooth_edge`.
+
+    Returns
+    -------
+    EdgeSmoothing
+        ``edge`` (the caller's type), ``source`` (the edge's curve),
+        ``result`` (:class:`sketchwb_core.smoothing.SmoothResult`: the level
+        taken, the finest level, the refit's deviation and the Hausdorff
+        distance from ``source``) and ``conversion`` (the input's curve type).
+
+    Raises
+    ------
+    CurveError
+        As :func:`smooth_edge`.
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> wavy = bd.Edge.make_spline([(x, (x * 7) % 5, 0) for x in range(0, 30, 3)])
+    >>> info = smooth_edge_result(wavy, -2.5, "C1")
+    >>> info.result.level == info.result.finest_level - 2.5, info.conversion
+    (True, 'BSplineCurve')
+    """
     occ = _occ()
-    ec = occ.edge_curve(edge, approx_tol)
-    res = smooth_curve(ec.curve, level, continuity)
-    kind = ec.kind + ("" if ec.exact else f" (approximated within {ec.approx_error:.3g})")
-    return EdgeSmoothing(occ.wrap_like(occ.make_edge(res.curve), edge), ec.curve, res, kind)
+    ec = occ.convert_edge(edge, approx_tol)
+    res = smooth(ec.curve, level, continuity)
+    kind = ec.kind + ("" if ec.exact else f" (approximated within {ec.deviation:.3g})")
+    return EdgeSmoothing(occ.wrap_like(occ.to_edge(res.curve), edge), ec.curve, res, kind)
 
 
 def smooth_edge(edge: Any, level: float, continuity: str = "C0", approx_tol: float | None = None) -> Any:
@@ -307,11 +219,28 @@ def smooth_edge(edge: Any, level: float, continuity: str = "C0", approx_tol: flo
     edge
         A new edge on a uniform cubic B-spline with the input's domain.
 
+    Raises
+    ------
+    CurveError
+        For what is not an edge, a curve that cannot be converted, a level
+        that is not a number or is finer than the edge's finest level, an
+        unknown continuity.
+
+    Notes
+    -----
+    :func:`sketchwb_core.smoothing.smooth` on :func:`edge_to_curve` of the edge.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.5 (fractional levels) and 4.7 (end constraints).
+
     Examples
     --------
-    >>> import cadquery as cq                                  # doctest: +SKIP
-    >>> e = cq.Edge.makeSpline([cq.Vector(x, x * x % 3, 0) for x in range(6)])
-    >>> smooth_edge(e, -1, "C1")                               # a cq.Edge
+    >>> import cadquery as cq
+    >>> e = cq.Edge.makeSpline([cq.Vector(x, (x * 7) % 5, 0) for x in range(0, 30, 3)])
+    >>> out = smooth_edge(e, -1, "C1")
+    >>> type(out) is cq.Edge, (out.startPoint() - e.startPoint()).Length < 1e-9
+    (True, True)
     """
     return smooth_edge_result(edge, level, continuity, approx_tol).edge
 
@@ -342,61 +271,89 @@ def fit_edge(
         Level ``j`` of the least-squares fit (``2**j + 3`` poles, end points
         interpolated, chord-length parameters); default from ``N``.
     tremor : float or "auto", optional
-        Apply the tremor filter (:func:`core.smoothing.tremor_filter`): a
+        Apply the tremor filter (:func:`sketchwb_core.smoothing.tremor_filter`): a
         strength in levels, or ``"auto"`` for the discrepancy-principle default.
     like : edge or edge class, optional
         Result type (see :func:`curve_to_edge`); default a raw ``TopoDS_Edge``.
+
+    Returns
+    -------
+    edge
+        On the fitted cubic (``2**j + 3`` poles on ``[0, 1]``), through the
+        first and the last point.
+
+    Raises
+    ------
+    CurveError
+        For points that are not numbers, fewer than 4 distinct points, a bad
+        level or tremor strength.
+
+    Notes
+    -----
+    :func:`sketchwb_core.fitting.fit_stroke`, then optionally
+    :func:`sketchwb_core.smoothing.tremor_filter`, then :func:`curve_to_edge`.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.5 (fitting and the preliminary filter).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import build123d as bd
+    >>> t = np.linspace(0.0, np.pi, 200)
+    >>> arc = fit_edge(np.c_[10 * np.cos(t), 10 * np.sin(t), 0 * t], like=bd.Edge)
+    >>> round(arc.length, 3), edge_to_curve(arc).n_poles      # half circle: 10 pi
+    (31.416, 35)
     """
     fit = fit_stroke(_points_array(points), level=level)
     curve = fit.curve
     if tremor is not None:
-        strength = None if tremor == "auto" else float(tremor)
+        strength = None if tremor == "auto" else real_number(tremor, "tremor")
         curve, _ = tremor_filter(fit, strength)
     return curve_to_edge(curve, like)
 
 
 # ------------------------------------------------------------- splitting
 def split_edge(edge: Any, params: Sequence[float]) -> list:
-    """Cut a B-spline edge exactly at parameters of its curve; pieces in the caller's type."""
+    """Cut a B-spline edge exactly at parameters of its curve; pieces in the caller's type.
+
+    Parameters
+    ----------
+    edge : build123d Edge, cadquery Edge or TopoDS_Edge
+        A B-spline edge.
+    params : sequence of float
+        Parameters of the edge's curve (:func:`edge_to_curve`'s domain),
+        strictly inside its range.
+
+    Returns
+    -------
+    list of edges
+        The pieces in the curve's direction, each oriented like ``edge``;
+        neighbours share a vertex.
+
+    Raises
+    ------
+    CurveError
+        For an edge that is not a B-spline, and parameters outside its range.
+
+    Notes
+    -----
+    Each piece is a segment of a copy of the edge's curve (knot insertion):
+    the pieces lie on the curve exactly (thesis 4.6, splitting at the
+    feature points).
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> wavy = bd.Edge.make_spline([(x, (x * 7) % 5, 0) for x in range(0, 30, 3)])
+    >>> a, b = edge_to_curve(wavy).domain
+    >>> halves = split_edge(wavy, [(a + b) / 2])
+    >>> len(halves), abs(sum(h.length for h in halves) - wavy.length) < 1e-9
+    (2, True)
+    """
     occ = _occ()
     return [occ.wrap_like(p, edge) for p in occ.split_edge(edge, params)]
-
-
-def _core_module(name: str, feature: str) -> ModuleType:
-    try:
-        return importlib.import_module(f"core.{name}")
-    except ModuleNotFoundError as err:
-        if err.name == f"core.{name}":
-            raise FeatureNotAvailable(
-                f"{feature} is not available yet: this version of sketchwb has no core.{name} module"
-            ) from None
-        raise
-
-
-def _core_function(name: str, func: str, feature: str):
-    mod = _core_module(name, feature)
-    fn = getattr(mod, func, None)
-    if not callable(fn):
-        raise FeatureNotAvailable(f"{feature} is not available: core.{name} has no function {func}()")
-    return fn
-
-
-def segmentation_available() -> bool:
-    """True when ``core.segmentation.segment`` exists."""
-    try:
-        _core_function("segmentation", "segment", "segmentation")
-    except FeatureNotAvailable:
-        return False
-    return True
-
-
-def knot_removal_available() -> bool:
-    """True when ``core.knot_removal.remove_knots`` exists."""
-    try:
-        _core_function("knot_removal", "remove_knots", "knot removal")
-    except FeatureNotAvailable:
-        return False
-    return True
 
 
 @dataclass(frozen=True)
@@ -413,56 +370,54 @@ def segment_edge(edge: Any, approx_tol: float | None = None, **options: Any) -> 
 
     The edge's curve is written in coordinates of its own plane (a rigid map,
     so the parameters do not change; a curve that is not plane is refused),
-    the split parameters come from ``core.segmentation.segment(curve,
+    the split parameters come from ``sketchwb_core.segmentation.segment(curve,
     **options)`` (see the module doc), and the edge is cut there exactly
-    (:func:`split_edge`).  Raises :class:`FeatureNotAvailable` until the
-    segmentation module exists.
+    (:func:`split_edge`).
+
+    Parameters
+    ----------
+    edge : build123d Edge, cadquery Edge or TopoDS_Edge
+        A plane edge (any plane).
+    approx_tol : float, optional
+        See :func:`edge_to_curve`.
+    **options
+        ``method``, ``threshold``: see :func:`sketchwb_core.segmentation.segment`.
 
     Returns
     -------
     SegmentedEdge
         ``params`` (in the edge's curve's domain), their 3-D ``points`` and
         the pieces, in the caller's type.
+
+    Raises
+    ------
+    CurveError
+        For an edge whose curve is not plane, is rational, or cannot be
+        converted, and for bad options.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.6 (segmentation).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import build123d as bd
+    >>> vee = bd.Edge.make_spline([(x, abs(x - 10.0), 0) for x in np.linspace(0, 20, 41)])
+    >>> seg = segment_edge(vee)
+    >>> len(seg.edges), np.round(seg.points, 1).tolist()      # the corner at (10, 0)
+    (2, [[10.0, 0.0, 0.0]])
     """
-    segment = _core_function("segmentation", "segment", "segmentation")
-    plane_coordinates = _core_function("segmentation", "plane_coordinates", "segmentation")
     curve = edge_to_curve(edge, approx_tol)
-    out = segment(plane_coordinates(curve), **options)
-    params = getattr(out, "params", out)
-    try:
-        u = np.sort(np.asarray(params, dtype=float).ravel())
-    except (TypeError, ValueError):
-        raise CurveError(f"core.segmentation.segment returned {type(out).__name__}, not split parameters") from None
+    found = segment(plane_coordinates(curve), **options)
     a, b = curve.domain
+    u = np.sort(found.params)
     u = u[(u > a) & (u < b)]
     pieces = split_edge(edge, u) if u.size else [edge]
     return SegmentedEdge(u, curve(u) if u.size else np.zeros((0, curve.dim)), pieces)
 
 
 # ------------------------------------------------------------ knot removal
-def remove_knots_curve(
-    curve: BSplineCurve, count: int | None = None, tol: float | None = None, continuity: str = "C0"
-) -> BSplineCurve:
-    """Knot removal through ``core.knot_removal.remove_knots`` (see the module doc).
-
-    ``continuity`` (what the ends keep) is passed on when that function takes it.
-    """
-    if count is None and tol is None:
-        raise CurveError("knot removal needs a count of knots to remove or a tolerance")
-    fn = _core_function("knot_removal", "remove_knots", "knot removal")
-    kwargs: dict[str, Any] = {"count": count, "tol": tol}
-    try:
-        if "continuity" in inspect.signature(fn).parameters:
-            kwargs["continuity"] = continuity
-    except (TypeError, ValueError):  # pragma: no cover - builtins without a signature
-        pass
-    out = fn(curve, **kwargs)
-    new = getattr(out, "curve", out)
-    if not isinstance(new, BSplineCurve):
-        raise CurveError(f"core.knot_removal.remove_knots returned {type(out).__name__}, not a curve")
-    return new
-
-
 def remove_knots_edge(
     edge: Any,
     count: int | None = None,
@@ -487,14 +442,33 @@ def remove_knots_edge(
     Returns
     -------
     edge
-        Same type and orientation as ``edge``.  Raises
-        :class:`FeatureNotAvailable` until ``core.knot_removal`` exists.
+        Same type and orientation as ``edge``.
+
+    Raises
+    ------
+    CurveError
+        When neither ``count`` nor ``tol`` is given, for bad values of them, and
+        for edges that cannot be converted.
+
+    Notes
+    -----
+    :func:`sketchwb_core.knot_removal.remove_knots` on :func:`edge_to_curve`
+    of the edge (``method="auto"``): at each step the candidate knot whose
+    removal moves the curve least, until ``count`` are gone or the next one
+    would take the curve farther than ``tol`` (a two-sided distance).
 
     References
     ----------
     L. Chieppa, thesis (2009), 2.6; W. Tiller, CAD 24 (1992) 445-453.
+
+    Examples
+    --------
+    >>> import build123d as bd
+    >>> wavy = bd.Edge.make_spline([(x, (x * 7) % 5, 0) for x in range(0, 30, 3)])
+    >>> fewer = remove_knots_edge(wavy, count=2)
+    >>> edge_to_curve(wavy).n_poles, edge_to_curve(fewer).n_poles
+    (12, 10)
     """
-    _core_function("knot_removal", "remove_knots", "knot removal")  # fail before any work
     occ = _occ()
-    ec = occ.edge_curve(edge, approx_tol)
-    return occ.wrap_like(occ.make_edge(remove_knots_curve(ec.curve, count, tol, continuity)), edge)
+    ec = occ.convert_edge(edge, approx_tol)
+    return occ.wrap_like(occ.to_edge(remove_knots(ec.curve, count=count, tol=tol, continuity=continuity).curve), edge)

@@ -28,7 +28,7 @@ if [ ! -x .venv/bin/python ]; then
     fi
 fi
 stamp=".venv/.sketchwb-installed"
-want="$(cat constraints.txt pyproject.toml | sha256sum | cut -d' ' -f1)"
+want="$(cat constraints.txt pyproject.toml setup.py | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
     exit 0
 fi
@@ -36,7 +36,7 @@ echo "setup: installing sketchwb and its pinned dependencies into .venv (a few m
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -c constraints.txt -e ".[cad,test]"
 .venv/bin/python -m pip check
-.venv/bin/python -c "import build123d, cadquery, OCP, core, freecad_sketchwb" 2>/dev/null \
+.venv/bin/python -c "import build123d, cadquery, OCP, sketchwb_core, freecad_sketchwb" 2>/dev/null \
     || { echo "setup: build123d, cadquery or OCP does not import in .venv" >&2; exit 1; }
 echo "$want" > "$stamp"
 echo "setup: done (.venv/bin/sketchwb)"

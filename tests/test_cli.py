@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve
-from core.points_io import read_curve
+from sketchwb_core.bspline import BSplineCurve
+from sketchwb_core.points_io import read_curve
 from freecad_sketchwb.cli import main
 
 
@@ -120,3 +120,35 @@ def test_demo_writes_its_outputs(tmp_path, capsys):
         # the STEP file holds every written curve, read back as edges
         shape = occ.read_shape(tmp_path / "d" / "demo.step")
         assert occ.count_topology(shape)["edges"] == 2 + len(summary["smoothed"])
+
+
+def test_every_command_is_registered_and_help_loads_nothing_heavy():
+    """``sketchwb --help`` lists every sub-command module; building the parser
+    imports neither matplotlib nor OCP (they load when a command needs them)."""
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys\n"
+        "from freecad_sketchwb.cli.main import COMMANDS, build_parser\n"
+        "names = sorted(build_parser()._subparsers._group_actions[0].choices)\n"
+        "print(' '.join(names))\n"
+        "print(len(COMMANDS), all(callable(m.register) for m in COMMANDS))\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('matplotlib', 'OCP')))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    names, count, heavy = r.stdout.splitlines()
+    assert names == "batch demo fit optimal-knots remove-knots segment smooth"
+    assert count == "7 True"
+    assert heavy == "[]"
+    r = subprocess.run([sys.executable, "-m", "freecad_sketchwb.cli", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("usage: sketchwb")
+
+
+@pytest.mark.parametrize("text, message", [("abc", "--threshold takes a number, got 'abc'"),
+                                           ("nan", "--threshold must be a finite number, got 'nan'")])
+def test_number_options_are_usage_errors_naming_the_option(capsys, text, message):
+    with pytest.raises(SystemExit) as err:
+        main(["segment", "curve.json", "--threshold", text])
+    assert err.value.code == 2
+    assert message in capsys.readouterr().err

@@ -12,8 +12,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import fsolve, least_squares
 
-from core.bspline import BSplineCurve, clamped_knots
-from core.points_io import read_curve
+from sketchwb_core.bspline import BSplineCurve, clamped_knots
+from sketchwb_core.points_io import read_curve
 from freecad_sketchwb.cli import main
 
 
@@ -134,7 +134,7 @@ def test_plot_writes_a_png_and_matplotlib_is_imported_lazily(capsys, tmp_path):
     run_json(capsys, "optimal-knots", "--curve", "t*cos(t)", "t*sin(t)", "--interval", "0", "2*pi", "--knots", "8",
              "--plot", str(png2))
     assert png2.stat().st_size > 1000
-    probe = "import sys, freecad_sketchwb.cmd_optimal_knots; print('matplotlib' in sys.modules)"
+    probe = "import sys, freecad_sketchwb.cli.optimal_knots; print('matplotlib' in sys.modules)"
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "False"
 

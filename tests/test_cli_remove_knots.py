@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-import core.knot_removal as kr
-from core.bspline import BSplineCurve
-from core.knot_insertion import insert_knot
-from core.points_io import read_curve
+from sketchwb_core.bspline import BSplineCurve
+from sketchwb_core.knot_insertion import insert_knot
+from sketchwb_core.points_io import read_curve
 from freecad_sketchwb.cli import main
 
 
@@ -87,15 +86,6 @@ def test_bad_arguments(tmp_path, capsys, args, match):
     assert code == 2
     assert match in capsys.readouterr().err
     assert not out.exists()
-
-
-def test_optimal_without_its_module(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(kr, "_optimal_function", lambda: None)
-    (tmp_path / "c.json").write_text(make_curve().to_json())
-    out = tmp_path / "o.json"
-    assert main(["remove-knots", str(tmp_path / "c.json"), "--count", "1", "--method", "optimal", "-o", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("sketchwb: error:") and "core.optimal_knots" in err and not out.exists()
 
 
 def test_missing_file(tmp_path, capsys):

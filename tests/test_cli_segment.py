@@ -10,8 +10,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "core"))
 
-from core.fitting import fit_stroke  # noqa: E402
-from core.segmentation import segment, segment_stroke  # noqa: E402
+from sketchwb_core.fitting import fit_stroke  # noqa: E402
+from sketchwb_core.segmentation import segment, segment_stroke  # noqa: E402
 from freecad_sketchwb.cli import main  # noqa: E402
 from synthetic_curves import curve_a, curve_b  # noqa: E402
 

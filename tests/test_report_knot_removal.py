@@ -1,4 +1,4 @@
-"""The knot-removal comparison report runs (``--quick``) and meets the issue's targets."""
+"""The knot-removal comparison report runs (``--quick``) and meets its targets."""
 
 import json
 import subprocess

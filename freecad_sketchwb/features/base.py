@@ -4,7 +4,7 @@ The version comes from one place, :data:`freecad_sketchwb.__version__`; each
 object stores the version that last built it in ``SketchwbVersion`` (read
 only), which :meth:`FeatureProxy.onDocumentRestored` can use to migrate old
 objects.  Results are computed only in ``execute``; a failure raises
-:class:`~core.bspline.CurveError` there, which FreeCAD shows on the object.
+:class:`~sketchwb_core.bspline.CurveError` there, which FreeCAD shows on the object.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import FreeCAD
 from freecad_sketchwb import __version__
 
 __all__ = ["VERSION", "FeatureProxy", "add_property", "add_enum_property", "set_read_only", "new_feature",
-           "view_provider_class", "normalise_links", "link_value", "check_level", "display_points"]
+           "view_provider_class", "normalise_links", "link_value", "links_text", "display_points"]
 
 VERSION = __version__
 #: Property group of the inputs and of the computed values.
@@ -40,21 +40,6 @@ def add_enum_property(obj, name: str, doc: str, choices: Sequence[str], default:
         obj.addProperty("App::PropertyEnumeration", name, group, doc)
         setattr(obj, name, list(choices))
         setattr(obj, name, default)
-
-
-def check_level(level: Any) -> float:
-    """A real multiresolution level: a finite number >= 0 (else CurveError)."""
-    import math
-
-    from core.bspline import CurveError
-
-    try:
-        L = float(level)
-    except (TypeError, ValueError):
-        raise CurveError(f"level must be a number, got {level!r}") from None
-    if not (math.isfinite(L) and L >= 0.0):
-        raise CurveError(f"level must be a number >= 0, got {level!r}")
-    return L
 
 
 def display_points(P):
@@ -88,7 +73,7 @@ def normalise_links(source: Any) -> list[tuple[Any, tuple[str, ...]]]:
     Accepts a document object (all of it), ``(obj, "Edge1")``,
     ``(obj, ["Edge1", "Edge2"])``, or a list of these.  The order is kept.
     """
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     def one(item: Any) -> tuple[Any, tuple[str, ...]]:
         if _is_object(item):
@@ -117,32 +102,32 @@ def link_value(links: Sequence[tuple[Any, Sequence[str]]]) -> list:
     return [(obj, tuple(subs) if subs else "") for obj, subs in links]
 
 
-#: Where a bare view-provider class name is looked up (the first view providers live there).
-VIEW_PROVIDER_MODULE = "freecad_sketchwb.gui.view_providers"
+def view_provider_class(path: str):
+    """The view provider class at the dotted ``path``
+    (``freecad_sketchwb.gui.view_providers_more.ViewProviderSegment``).
 
-
-def view_provider_class(name: str):
-    """The view provider class ``name``: a dotted path
-    (``freecad_sketchwb.gui.view_providers_more.ViewProviderSegment``) or a bare
-    class name in :data:`VIEW_PROVIDER_MODULE`."""
+    The feature modules are headless and never import :mod:`freecad_sketchwb.gui`
+    at module level; the class is imported by its path, only with the GUI up.
+    """
     import importlib
 
-    module, _, cls = name.rpartition(".")
-    return getattr(importlib.import_module(module or VIEW_PROVIDER_MODULE), cls)
+    module, _, cls = path.rpartition(".")
+    return getattr(importlib.import_module(module), cls)
 
 
 def new_feature(doc, name: str, proxy_cls, view_provider: str | None = None):
     """Create a ``Part::FeaturePython`` with ``proxy_cls`` and, with the GUI up,
     its view provider.
 
-    ``view_provider`` names the class (see :func:`view_provider_class`);
-    ``None`` takes the proxy class's :attr:`FeatureProxy.VIEW_PROVIDER`.  The
-    module path of that class is what saved documents record, so a view
-    provider may be named from anywhere but must stay where it is.
+    ``view_provider`` is the dotted path of the class (see
+    :func:`view_provider_class`); ``None`` takes the proxy class's
+    :attr:`FeatureProxy.VIEW_PROVIDER`.  The module path of that class is what
+    saved documents record: a view provider that moves leaves a re-export at
+    its old path.
     """
     doc = doc or FreeCAD.ActiveDocument
     if doc is None:
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         raise CurveError("no active document: create or open one first")
     obj = doc.addObject("Part::FeaturePython", name)
@@ -158,7 +143,7 @@ class FeatureProxy:
     :meth:`setup_properties` (idempotent) and :meth:`execute`."""
 
     TYPE = "Sketchwb::Feature"
-    #: View provider class (dotted path, or a name in :data:`VIEW_PROVIDER_MODULE`); None: FreeCAD's default.
+    #: Dotted path of the view provider class; None: FreeCAD's default.
     VIEW_PROVIDER: str | None = None
 
     def __init__(self, obj):

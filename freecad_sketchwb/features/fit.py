@@ -1,10 +1,10 @@
 """Fit: points, a polyline or a wire -> one B-spline, as a parametric object.
 
 ``make_fit(points_or_source)`` creates a ``Part::FeaturePython`` whose
-``execute`` fits the points by :func:`core.fitting.fit_stroke` (thesis 4.5:
+``execute`` fits the points by :func:`sketchwb_core.fitting.fit_stroke` (thesis 4.5:
 least squares onto the endpoint-interpolating uniform cubic with ``2**j + 3``
 poles, chord-length parameters), optionally followed by the tremor filter
-(:func:`core.smoothing.tremor_filter`).  The points come from the linked
+(:func:`sketchwb_core.smoothing.tremor_filter`).  The points come from the linked
 vertices / polyline / wire (:func:`.sources.resolve_points`: a parametric
 link, refitted when the source changes) or, without a link, from the
 ``Points`` property.  Points with every ``z == 0`` are fitted in the plane.
@@ -18,13 +18,16 @@ from typing import Any
 
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy, add_property, link_value, new_feature, normalise_links
 
-__all__ = ["make_fit", "FitFeature", "fit_points", "FitOutcome"]
+__all__ = ["make_fit", "FitFeature", "fit_points", "FitOutcome", "AUTOMATIC"]
+
+#: ``Level`` and ``FilterStrength`` value meaning "chosen automatically".
+AUTOMATIC = -1
 
 
 def _as_points(data: Any):
     import numpy as np
 
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     try:
         P = np.array([[float(v.x), float(v.y), float(v.z)] if hasattr(v, "x") else v for v in data], dtype=float)
@@ -49,21 +52,24 @@ def make_fit(points_or_source: Any, level: int | None = None, tremor_filter: boo
         polyline, a wire - or the points themselves, ``(N, 2|3)`` numbers or
         ``FreeCAD.Vector`` s, stored in ``Points``.
     level : int, optional
-        Level ``j`` of the fit (``2**j + 3`` poles); default from the point count.
+        Level ``j >= 0`` of the fit (``2**j + 3`` poles); ``None`` (or -1, as
+        the ``Level`` property stores it): from the point count.
     tremor_filter : bool
         Smooth the fit at a fractional level (thesis 4.5).
     strength : float, optional
-        Filter strength in levels; default chosen from the residuals.
+        Filter strength in levels, a number >= 0; ``None``: chosen from the residuals.
 
     Raises
     ------
     CurveError
-        Bad selection or points (fewer than 4 distinct, NaN, ...), bad level.
+        Bad selection or points (fewer than 4 distinct, NaN, ...), a level that
+        is not a whole number >= 0, a strength that is not a number >= 0.
     """
-    from core.bspline import CurveError
-    from core.fitting import fit_stroke
+    from sketchwb_core.bspline import CurveError
+    from sketchwb_core.checks import real_number, whole_number
+    from sketchwb_core.fitting import fit_stroke
 
-    from .. import part_bridge as pb
+    from ..fcbridge import curves as pb
     from .sources import planar, resolve_points
 
     links, pts = None, None
@@ -73,14 +79,10 @@ def make_fit(points_or_source: Any, level: int | None = None, tremor_filter: boo
         pts = _as_points(points_or_source)
     if links is not None:
         pts = resolve_points(links).points
-    lv = -1 if level is None else level
-    if int(lv) != lv or lv < -1:
-        raise CurveError(f"level must be an integer >= 0 (or None for automatic), got {level!r}")
-    st = -1.0 if strength is None else float(strength)
-    if strength is not None and not st >= 0.0:
-        raise CurveError(f"filter strength must be a number >= 0 (or None for automatic), got {strength!r}")
-    fit_stroke(planar(pts), None if lv < 0 else int(lv))  # validates the points before anything is created
-    obj = new_feature(doc, name, FitFeature, "ViewProviderFit")
+    lv = AUTOMATIC if level is None or level == AUTOMATIC else whole_number(level, "level", minimum=0)
+    st = float(AUTOMATIC) if strength is None else real_number(strength, "filter strength", minimum=0)
+    fit_stroke(planar(pts), None if lv < 0 else lv)  # validates the points before anything is created
+    obj = new_feature(doc, name, FitFeature)
     if links is not None:
         obj.Source = link_value(links)
     else:
@@ -106,9 +108,9 @@ def fit_points(points, level: int | None = None, tremor_filter: bool = False, st
 
     Returns a :class:`FitOutcome`; residuals are point-to-curve distances.
     """
-    from core.deviation import point_to_curve_distances
-    from core.fitting import fit_stroke
-    from core.smoothing import tremor_filter as _filter
+    from sketchwb_core.distance_estimate import estimate_point_distances
+    from sketchwb_core.fitting import fit_stroke
+    from sketchwb_core.smoothing import tremor_filter as _filter
 
     from .sources import planar
 
@@ -116,7 +118,7 @@ def fit_points(points, level: int | None = None, tremor_filter: bool = False, st
     curve, L = fit.curve, float(fit.level)
     if tremor_filter:
         curve, L = _filter(fit, strength)
-    res = point_to_curve_distances(fit.points, curve)
+    res = estimate_point_distances(fit.points, curve)
     return FitOutcome(curve, L, fit, res)
 
 
@@ -124,6 +126,7 @@ class FitFeature(FeatureProxy):
     """Proxy of a Fit object (path kept stable: saved documents name it)."""
 
     TYPE = "Sketchwb::Fit"
+    VIEW_PROVIDER = "freecad_sketchwb.gui.view_providers.ViewProviderFit"
 
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
@@ -148,7 +151,7 @@ class FitFeature(FeatureProxy):
                      "Spans without points were filled by a small smoothness penalty", read_only=True)
 
     def points(self, obj):
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         from .sources import resolve_points
 
@@ -161,7 +164,7 @@ class FitFeature(FeatureProxy):
     def execute(self, obj) -> None:
         import numpy as np
 
-        from .. import part_bridge as pb
+        from ..fcbridge import curves as pb
 
         out = fit_points(
             self.points(obj),
@@ -169,7 +172,7 @@ class FitFeature(FeatureProxy):
             bool(obj.TremorFilter),
             None if obj.FilterStrength < 0 else float(obj.FilterStrength),
         )
-        obj.Shape = pb.to_part_edge(out.curve)
+        obj.Shape = pb.to_edge(out.curve)
         obj.PointCount = int(out.fit.points.shape[0])
         obj.PoleCount = int(out.curve.n_poles)
         obj.FitLevel = float(out.level)

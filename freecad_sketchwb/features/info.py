@@ -11,7 +11,7 @@ its own poles and knots, and where it comes from (a Segment edge is the source
 on its parameter range, exactly; the split parameters and the proposal are
 listed).  For any other edge it is
 the deviation of its conversion to a B-spline (0 when exact, see
-:mod:`freecad_sketchwb.part_bridge`).  Nothing in the document changes.
+:mod:`freecad_sketchwb.fcbridge.curves`).  Nothing in the document changes.
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ def _edge_number(sub: str) -> int | None:
 
 def _result_edges(obj, subs: tuple[str, ...]) -> list[tuple[int, Any]]:
     """``[(index, edge)]``: the selected edges of a result (all without sub-names)."""
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     edges = list(obj.Shape.Edges) if not obj.Shape.isNull() else []
     if not edges:
@@ -157,7 +157,7 @@ def _edge_lines(obj, kind: str, k: int, edge) -> list[str]:
 
 
 def _describe_result(obj, subs: tuple[str, ...], kind: str, max_rows: int) -> list[str]:
-    from .. import part_bridge as pb
+    from ..fcbridge import curves as pb
     from .base import links_text
 
     source = links_text(obj.Source) if getattr(obj, "Source", None) else "points"

@@ -2,7 +2,7 @@
 
 ``make_remove_knots(source, count=N | tolerance=T, method=..., continuity=...)``
 creates a ``Part::FeaturePython`` whose ``Shape`` is
-:func:`core.knot_removal.remove_knots` of the source curve (joined into one
+:func:`sketchwb_core.knot_removal.remove_knots` of the source curve (joined into one
 B-spline by :mod:`.sources`):
 
 * by count - ``Count`` knot copies removed, one pole each, every step the
@@ -27,7 +27,6 @@ L. Chieppa, thesis (2009), 2.6; W. Tiller, CAD 24 (1992) 445-453.
 from __future__ import annotations
 
 import hashlib
-import math
 import threading
 from collections import OrderedDict
 from typing import Any
@@ -44,7 +43,7 @@ CONTINUITIES = ("C0", "C1")
 
 
 def _choice(value: Any, choices: tuple, what: str) -> str:
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     for c in choices:
         if str(value).strip().lower() == c.lower():
@@ -77,8 +76,8 @@ def clear_cache() -> None:
 
 
 def run_removal(curve, mode: str, count: int, tolerance: float, method: str, continuity: str):
-    """:func:`core.knot_removal.remove_knots` with the feature's settings; the
-    :class:`~core.knot_removal.KnotRemovalResult`.
+    """:func:`sketchwb_core.knot_removal.remove_knots` with the feature's settings; the
+    :class:`~sketchwb_core.knot_removal.KnotRemovalResult`.
 
     The removal is a function of the curve (bit for bit) and the settings, so
     the last :data:`CACHE_SIZE` results are kept and returned again for the
@@ -86,19 +85,18 @@ def run_removal(curve, mode: str, count: int, tolerance: float, method: str, con
     thread), and OK, ``make_remove_knots``' check and the recompute after it
     take that one instead of running the removal twice more.
     """
-    from core.bspline import CurveError
-    from core.knot_removal import remove_knots
+    from sketchwb_core.bspline import CurveError
+    from sketchwb_core.checks import real_number, whole_number
+    from sketchwb_core.knot_removal import remove_knots
 
     mode = _choice(mode, MODES, "mode")
     method = _choice(method, METHODS, "method")
     continuity = _choice(continuity, CONTINUITIES, "continuity")
     if mode == "count":
-        if isinstance(count, bool) or int(count) != count or count < 0:
-            raise CurveError(f"count must be an integer >= 0, got {count!r}")
-        amount = int(count)
+        amount = whole_number(count, "count", minimum=0)
     else:
-        amount = float(tolerance)
-        if not (math.isfinite(amount) and amount > 0):
+        amount = real_number(tolerance, "tolerance")
+        if not amount > 0:
             raise CurveError(f"the tolerance must be a distance > 0, got {tolerance!r}")
     key = (curve_fingerprint(curve), mode, amount, method, continuity)
     with _LOCK:
@@ -140,7 +138,7 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
         Bad source or settings (checked by running the removal once);
         nothing is added then.
     """
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     from .sources import resolve_curve
 
@@ -195,11 +193,11 @@ class RemoveKnotsFeature(FeatureProxy):
                      "How the source edges became one B-spline", read_only=True)
 
     def execute(self, obj) -> None:
-        from .. import part_bridge as pb
+        from ..fcbridge import curves as pb
         from .sources import resolve_curve
 
         src = resolve_curve(obj.Source, what="Remove knots")
         res = run_removal(src.curve, obj.Mode, obj.Count, float(obj.Tolerance), obj.Method, obj.Continuity)
-        self.store(obj, pb.to_part_edge(res.curve), PolesBefore=int(res.poles_before),
+        self.store(obj, pb.to_edge(res.curve), PolesBefore=int(res.poles_before),
                    PolesAfter=int(res.poles_after), MaxDeviation=float(res.max_deviation), UsedMethod=str(res.method),
                    SourceConversion=src.conversion.describe())

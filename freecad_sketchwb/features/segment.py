@@ -3,7 +3,7 @@
 ``make_segment(source, accepted=None, method=..., threshold=None)`` creates a
 ``Part::FeaturePython`` whose ``Shape`` is a wire of ``k + 1`` edges, the
 source curve cut exactly at the ``k`` accepted parameters
-(:func:`core.splitting.split_curve`: Boehm knot insertion up to multiplicity
+(:func:`sketchwb_core.splitting.split_curve`: Boehm knot insertion up to multiplicity
 ``p``, so segment ``i`` *is* the source on :math:`[u_i, u_{i+1}]`).
 
 Properties
@@ -11,7 +11,7 @@ Properties
 Source
     The curve (any source :func:`.sources.resolve_curve` accepts).
 Method, Threshold
-    The proposal rule (:func:`core.segmentation.segment`: ``multiscale``, the
+    The proposal rule (:func:`sketchwb_core.segmentation.segment`: ``multiscale``, the
     turning excess in half turns, default 40 degrees = 0.222; ``thesis``, the
     threshold ``tr`` on the normalised distance graph); ``Threshold < 0`` is
     the method's own default.
@@ -51,14 +51,14 @@ METHODS = ("multiscale", "thesis")
 
 
 def plane_curve(curve):
-    """``curve`` in coordinates of its own plane: :func:`core.segmentation.plane_coordinates`."""
-    from core.segmentation import plane_coordinates
+    """``curve`` in coordinates of its own plane: :func:`sketchwb_core.segmentation.plane_coordinates`."""
+    from sketchwb_core.segmentation import plane_coordinates
 
     return plane_coordinates(curve)
 
 
 def _method(method: str) -> str:
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     key = str(method).strip().lower()
     if key not in METHODS:
@@ -67,9 +67,9 @@ def _method(method: str) -> str:
 
 
 def segment_curve(curve, method: str = "multiscale", threshold: float | None = None):
-    """:func:`core.segmentation.segment` on the curve's own plane; the
-    :class:`~core.segmentation.Segmentation` (its ``params`` in ``curve``'s domain)."""
-    from core.segmentation import segment
+    """:func:`sketchwb_core.segmentation.segment` on the curve's own plane; the
+    :class:`~sketchwb_core.segmentation.Segmentation` (its ``params`` in ``curve``'s domain)."""
+    from sketchwb_core.segmentation import segment
 
     return segment(plane_curve(curve), _method(method), threshold)
 
@@ -77,14 +77,14 @@ def segment_curve(curve, method: str = "multiscale", threshold: float | None = N
 def _check_accepted(curve, params: Sequence[float]):
     import numpy as np
 
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
+    from sketchwb_core.checks import real_number
 
     try:
-        u = np.array([float(x) for x in params], dtype=float)
-    except (TypeError, ValueError):
-        raise CurveError(f"accepted parameters must be numbers, got {params!r}") from None
-    if not np.all(np.isfinite(u)):
-        raise CurveError("accepted parameters must be finite numbers")
+        items = list(params)
+    except TypeError:
+        raise CurveError(f"accepted parameters must be a list of numbers, got {params!r}") from None
+    u = np.array([real_number(x, "accepted parameter") for x in items], dtype=float)
     a, b = curve.domain
     bad = u[(u <= a) | (u >= b)]
     if bad.size:
@@ -100,12 +100,12 @@ def split_shape(curve, params: Sequence[float]):
     their Part edges in one wire (edges in curve order)."""
     import Part
 
-    from core.splitting import split_curve
+    from sketchwb_core.splitting import split_curve
 
-    from .. import part_bridge as pb
+    from ..fcbridge import curves as pb
 
     segs = split_curve(curve, list(params)) if len(params) else [curve]
-    edges = [pb.to_part_edge(s) for s in segs]
+    edges = [pb.to_edge(s) for s in segs]
     return (Part.Wire(edges) if len(edges) > 1 else edges[0]), segs
 
 
@@ -130,20 +130,15 @@ def make_segment(source: Any, accepted: Sequence[float] | None = None, method: s
         A source that is not one plane curve, an unknown method, a bad
         threshold or parameters outside the curve.  Nothing is added then.
     """
-    from core.bspline import CurveError
+    from sketchwb_core.checks import real_number
 
     from .sources import resolve_curve
 
     links = normalise_links(source)
     curve = resolve_curve(links, what="Segment").curve
     m = _method(method)
-    thr = -1.0
-    if threshold is not None:
-        try:
-            thr = float(threshold)
-        except (TypeError, ValueError):
-            raise CurveError(f"threshold must be a number, got {threshold!r}") from None
-    seg = segment_curve(curve, m, None if threshold is None else thr)  # validates the threshold too
+    thr = -1.0 if threshold is None else real_number(threshold, "threshold", minimum=0)
+    seg = segment_curve(curve, m, None if threshold is None else thr)
     follow = accepted is None
     params = seg.params if follow else _check_accepted(curve, accepted)
     obj = new_feature(doc, name, SegmentFeature)
@@ -183,7 +178,7 @@ class SegmentFeature(FeatureProxy):
                      "How the source edges became one B-spline", read_only=True)
 
     def execute(self, obj) -> None:
-        from .. import part_bridge as pb
+        from ..fcbridge import curves as pb
         from .sources import resolve_curve
 
         src = resolve_curve(obj.Source, what="Segment")
@@ -221,7 +216,7 @@ class SegmentSession:
     def propose(self, method: str, threshold: float | None):
         key = (_method(method), None if threshold is None else round(float(threshold), 9))
         if key not in self._cache:
-            from core.segmentation import segment
+            from sketchwb_core.segmentation import segment
 
             if len(self._cache) > 256:
                 self._cache.clear()
@@ -263,7 +258,7 @@ class SegmentSession:
         import numpy as np
         from scipy.optimize import minimize_scalar
 
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         o = np.asarray(origin, dtype=float).reshape(3)
         d = np.asarray(direction, dtype=float).reshape(3)

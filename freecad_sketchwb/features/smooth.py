@@ -1,17 +1,17 @@
 """Smooth: the source curve at a real multiresolution level, as a parametric object.
 
 ``make_smooth(source, level, continuity)`` creates a ``Part::FeaturePython``
-whose ``execute`` runs :func:`core.smoothing.smooth` on the source edges
+whose ``execute`` runs :func:`sketchwb_core.smoothing.smooth` on the source edges
 (joined into one curve by :mod:`.sources`): the source is refitted onto a
 uniform cubic with ``2**n + 3`` poles when it is not one already
-(:func:`core.smoothing.to_uniform_level`; ``n`` is ``FinestLevel``), and the
+(:func:`sketchwb_core.smoothing.to_uniform_level`; ``n`` is ``FinestLevel``), and the
 result is :math:`f^{L} = (1 - t) f^{j} + t f^{j+1}` for ``L = j + t`` (thesis
 4.5) with the end conditions of thesis 4.7 (``none``, ``C0``: end points kept,
 ``C1``: also end tangents, ``C2``: also curvature).  ``Level`` runs over
 ``[0, FinestLevel]``; a level outside fails the recompute with a message.
 
 :class:`SmoothSession` is the live preview's model: the refit and the
-:class:`~core.multires.Multiresolution` are built once per source, display
+:class:`~sketchwb_core.multires.Multiresolution` are built once per source, display
 parameters and collocation matrices once per level, so one slider step costs a
 sparse product (see the GUI test for the timing).
 """
@@ -26,7 +26,6 @@ from .base import (
     FeatureProxy,
     add_enum_property,
     add_property,
-    check_level,
     display_points,
     link_value,
     new_feature,
@@ -66,15 +65,16 @@ def make_smooth(source: Any, level: float, continuity: str = DEFAULT_CONTINUITY,
     ----------
     L. Chieppa, thesis (2009), 4.5 and 4.7.
     """
-    from core.multires import parse_continuity
+    from sketchwb_core.checks import real_number
+    from sketchwb_core.multires import parse_continuity
 
     from .sources import resolve_curve
 
     links = normalise_links(source)
     resolve_curve(links, what="Smooth")
-    L = check_level(level)
+    L = real_number(level, "level", minimum=0)
     cont = parse_continuity(continuity)
-    obj = new_feature(doc, name, SmoothFeature, "ViewProviderSmooth")
+    obj = new_feature(doc, name, SmoothFeature)
     obj.Source = link_value(links)
     obj.Level = L
     obj.Continuity = cont
@@ -85,6 +85,7 @@ class SmoothFeature(FeatureProxy):
     """Proxy of a Smooth object (path kept stable: saved documents name it)."""
 
     TYPE = "Sketchwb::Smooth"
+    VIEW_PROVIDER = "freecad_sketchwb.gui.view_providers.ViewProviderSmooth"
 
     def setup_properties(self, obj) -> None:
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
@@ -107,14 +108,14 @@ class SmoothFeature(FeatureProxy):
                      "How the source edges became one B-spline", read_only=True)
 
     def execute(self, obj) -> None:
-        from core.smoothing import smooth
+        from sketchwb_core.smoothing import smooth
 
-        from .. import part_bridge as pb
+        from ..fcbridge import curves as pb
         from .sources import resolve_curve
 
         src = resolve_curve(obj.Source, what="Smooth")
         res = smooth(src.curve, obj.Level, obj.Continuity)
-        self.store(obj, pb.to_part_edge(res.curve), FinestLevel=int(res.finest_level),
+        self.store(obj, pb.to_edge(res.curve), FinestLevel=int(res.finest_level),
                    PoleCount=int(res.curve.n_poles), SourcePoles=int(src.curve.n_poles),
                    Deviation=float(res.deviation), RefitDeviation=float(res.refit_deviation),
                    SourceConversion=src.conversion.describe())
@@ -144,8 +145,7 @@ class SmoothSession:
         import numpy as np
         from scipy.interpolate import BSpline
 
-        from core.multires import Multiresolution, level_knots
-        from core.smoothing import to_uniform_level
+        from sketchwb_core.multires import Multiresolution, level_knots
 
         from .sources import resolve_curve
 
@@ -157,8 +157,8 @@ class SmoothSession:
             self.description = resolved.description
             self.conversion = resolved.conversion
         self.source = curve
-        self.fine, self.refit_deviation = to_uniform_level(curve)
-        self.mr = Multiresolution.from_curve(self.fine)
+        refit = Multiresolution.of_curve(curve)
+        self.fine, self.refit_deviation, self.mr = refit.refit, refit.refit_deviation, refit.multires
         self.finest = int(self.mr.finest)
         n = display_samples(self.finest) if samples is None else int(samples)
         self.u = np.linspace(0.0, 1.0, n)
@@ -187,6 +187,6 @@ class SmoothSession:
 
     def deviation(self, level: float, continuity: str) -> float:
         """Hausdorff distance of the result from the source (as the object reports)."""
-        from core.deviation import hausdorff_deviation
+        from sketchwb_core.distance_estimate import estimate_hausdorff_distance
 
-        return hausdorff_deviation(self.curve(level, continuity), self.source)
+        return estimate_hausdorff_distance(self.curve(level, continuity), self.source)

@@ -3,7 +3,7 @@
 ``make_smooth_segment((obj, "EdgeK"), level, continuity)`` creates a
 ``Part::FeaturePython`` whose ``Shape`` is the chain of ``obj`` (a Segment
 result, a wire, any shape whose edges meet end to end) with edge ``K``
-replaced by :func:`core.splitting.smooth_segment` of it: its refit onto a
+replaced by :func:`sketchwb_core.splitting.smooth_segment` of it: its refit onto a
 uniform cubic, at the real level ``L = j + t``,
 :math:`f^{j+t} = (1 - t) P^{j+1} c^j + t c^{j+1}` (thesis 4.5), where the
 level poles :math:`c^j` are the L2-nearest ones meeting the *neighbours'*
@@ -19,11 +19,11 @@ At an end of the chain (no neighbour) the segment keeps its own end point
 (and derivative).  ``none`` is refused: a smoothed segment must stay joined.
 
 The chain: the edges of ``obj``'s shape ordered end to end
-(:func:`freecad_sketchwb.part_bridge.chain_edges`); when they do not form one
+(:func:`freecad_sketchwb.fcbridge.curves.chain_edges`); when they do not form one
 chain, the selected edge with the edges touching its two ends.  Each edge is
-converted exactly (:func:`~freecad_sketchwb.part_bridge.convert_edge`) and
+converted exactly (:func:`~freecad_sketchwb.fcbridge.curves.convert_edge`) and
 shifted in parameter (not scaled: derivatives unchanged) so that the ranges
-follow each other, as :func:`core.splitting.split_curve` leaves them; the
+follow each other, as :func:`sketchwb_core.splitting.split_curve` leaves them; the
 pieces of a Segment result need no shift.  The result's edges carry these
 ranges.
 
@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
-from .base import add_enum_property, add_property, check_level, display_points, link_value, new_feature, normalise_links
+from .base import add_enum_property, add_property, display_points, link_value, new_feature, normalise_links
 
 __all__ = ["make_smooth_segment", "SmoothSegmentFeature", "SmoothSegmentSession", "SegmentChain",
            "segment_chain", "CONTINUITIES", "SELECT_SEGMENT"]
@@ -58,7 +58,7 @@ class SegmentChain:
 
 
 def _edge_index(sub: str, n: int) -> int:
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     if not sub.startswith("Edge") or not sub[4:].isdigit():
         raise CurveError(f"{sub} is not an edge; {SELECT_SEGMENT}")
@@ -72,7 +72,7 @@ def _touching(edges: list, k: int) -> list:
     """The selected edge with at most one edge touching each of its ends."""
     import numpy as np
 
-    from .. import part_bridge as pb
+    from ..fcbridge import curves as pb
 
     e = edges[k]
     tol = max(pb.ABS_TOL, pb.GAP_REL_TOL * float(e.Length))
@@ -101,9 +101,9 @@ def segment_chain(source: Any) -> SegmentChain:
     import numpy as np
     import Part
 
-    from core.bspline import BSplineCurve, CurveError
+    from sketchwb_core.bspline import BSplineCurve, CurveError
 
-    from .. import part_bridge as pb
+    from ..fcbridge import curves as pb
     from .base import links_text
 
     links = normalise_links(source)
@@ -139,7 +139,7 @@ def segment_chain(source: Any) -> SegmentChain:
 
 
 def _check_continuity(continuity: Any) -> str:
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     key = str(continuity).strip().upper()
     if key not in CONTINUITIES:
@@ -165,9 +165,11 @@ def make_smooth_segment(source: Any, level: float, continuity: str = "C1", doc=N
     CurveError
         Bad selection, level or continuity; nothing is added then.
     """
+    from sketchwb_core.checks import real_number
+
     links = normalise_links(source)
     segment_chain(links)
-    L = check_level(level)
+    L = real_number(level, "level", minimum=0)
     cont = _check_continuity(continuity)
     obj = new_feature(doc, name, SmoothSegmentFeature)
     obj.Source = link_value(links)
@@ -177,8 +179,8 @@ def make_smooth_segment(source: Any, level: float, continuity: str = "C1", doc=N
 
 
 def smooth_in_chain(chain: SegmentChain, level: float, continuity: str):
-    """:func:`core.splitting.smooth_segment` of the chain's selected segment."""
-    from core.splitting import smooth_segment
+    """:func:`sketchwb_core.splitting.smooth_segment` of the chain's selected segment."""
+    from sketchwb_core.splitting import smooth_segment
 
     return smooth_segment(list(chain.segments), chain.index, level, continuity)
 
@@ -214,11 +216,11 @@ class SmoothSegmentFeature(FeatureProxy):
     def execute(self, obj) -> None:
         import Part
 
-        from .. import part_bridge as pb
+        from ..fcbridge import curves as pb
 
         chain = segment_chain(obj.Source)
         res = smooth_in_chain(chain, obj.Level, obj.Continuity)
-        edges = [pb.to_part_edge(s) for s in res.segments]
+        edges = [pb.to_edge(s) for s in res.segments]
         self.store(obj, Part.Wire(edges) if len(edges) > 1 else edges[0], FinestLevel=int(res.finest_level),
                    SegmentIndex=int(res.index), SegmentCount=len(res.segments),
                    PoleCount=int(res.segments[res.index].n_poles), Deviation=float(res.deviation),
@@ -229,7 +231,7 @@ class SmoothSegmentSession:
     """The panel's model: the chain, the segment's refit and finest level, built once.
 
     :meth:`preview` smooths the segment's uniform refit (computed once) instead
-    of the segment: :func:`core.splitting.smooth_segment` would refit it on
+    of the segment: :func:`sketchwb_core.splitting.smooth_segment` would refit it on
     every call, which is most of its cost.  The join conditions come from the
     neighbours, and at a free end the refit keeps the segment's end point and
     derivative, so the preview is the created segment up to rounding (tested);
@@ -239,13 +241,13 @@ class SmoothSegmentSession:
     def __init__(self, links: Any, samples: int = 513):
         import numpy as np
 
-        from core.multires import Multiresolution
-        from core.smoothing import to_uniform_level
+        from sketchwb_core.multires import Multiresolution
 
         self.chain = segment_chain(links)
         self.segment = self.chain.segments[self.chain.index]
-        fine, self.refit_deviation = to_uniform_level(self.segment.require_polynomial("segment smoothing"))
-        self.finest = int(Multiresolution.from_curve(fine).finest)
+        refit = Multiresolution.of_curve(self.segment.require_polynomial("segment smoothing"))
+        fine, self.refit_deviation = refit.refit, refit.refit_deviation
+        self.finest = int(refit.multires.finest)
         segs = list(self.chain.segments)
         segs[self.chain.index] = fine
         self._fast = SegmentChain(tuple(segs), self.chain.index, self.chain.description)
@@ -261,7 +263,7 @@ class SmoothSegmentSession:
         return res.segments[res.index]
 
     def smooth(self, level: float, continuity: str):
-        """Exactly what the object computes: the :class:`~core.splitting.SegmentSmoothing`."""
+        """Exactly what the object computes: the :class:`~sketchwb_core.splitting.SegmentSmoothing`."""
         return smooth_in_chain(self.chain, level, _check_continuity(continuity))
 
     def points_of(self, curve, u=None):

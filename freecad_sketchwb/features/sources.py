@@ -13,7 +13,7 @@ applied, links followed).
   vertices in order) or a curved wire (sampled along its length), for fitting.
 
 Wrong input (nothing, a face, a solid, an edge that cannot be converted) raises
-:class:`~core.bspline.CurveError` saying what to select.
+:class:`~sketchwb_core.bspline.CurveError` saying what to select.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ import numpy as np
 
 import Part
 
-from core.bspline import BSplineCurve, CurveError
+from sketchwb_core.bspline import BSplineCurve, CurveError
 
-from .. import part_bridge as pb
+from ..fcbridge import curves as pb
 from .base import links_text
 
 __all__ = ["ResolvedCurve", "ResolvedPoints", "resolve_curve", "resolve_points", "SELECT_EDGES", "SELECT_POINTS"]

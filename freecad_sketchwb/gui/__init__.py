@@ -1,18 +1,15 @@
 """The FreeCAD GUI of sketchwb: commands, task panels, view providers, the preview.
 
-Imported only with the GUI up.  Module import stays light (FreeCAD, FreeCADGui,
-PySide): numpy, scipy and :mod:`core` are imported when a command runs.
+Used with the GUI up (the FreeCAD-side tests also import its modules in
+freecadcmd, where FreeCADGui and PySide load).  Module import stays light
+(FreeCAD, FreeCADGui, PySide): numpy, scipy and :mod:`sketchwb_core` are
+imported when a command runs.
 
 Modules
 -------
 resources             icon paths (``icons/`` at the addon root)
-commands              Fit, Smooth, Info and the registration of every command (``register_commands``,
-                      ``COMMAND_MODULES``, ``TOOLBAR_ORDER``)
-cmd_segment           the Segment command
-cmd_smooth_segment    the Smooth segment command
-cmd_remove_knots      the Remove knots command
-cmd_sketch_stroke     the Sketch stroke command (freehand strokes into a Sketcher sketch)
-cmd_curvature_comb    the Curvature comb command (comb overlay, curvature plot)
+commands              every command, one declarative class each, and the toolbar order (``COMMANDS``,
+                      ``register_commands``)
 panel_base            task panel base: preview life cycle, OK/Cancel, the undo transaction, small widget rows
 level_controls        a linked slider and spin box; the level panel base (Smooth, Smooth segment)
 smooth_panel          the Smooth task panel (level slider, continuity, live preview)
@@ -22,12 +19,16 @@ smooth_segment_panel  the Smooth segment task panel (level slider for one segmen
 remove_knots_panel    the Remove knots task panel (count or tolerance, method, worker thread, readout)
 sketch_panel          the Sketch stroke task panel (draw strokes, levels per segment, commit)
 stroke_recorder       pen strokes in the 3D view (Coin event callbacks, projection onto a plane)
+comb_panel            the Curvature comb task panel (scale and density sliders, curvature plot)
 curvature_comb        the curvature comb overlay in the 3D view
 curvature_plot        curvature against arc length (matplotlib, PNG bytes)
 preview               the temporary curve in the 3D view (a Coin node, not in the document); overlay helpers
 view_providers        view providers of the Smooth and Fit objects (icons, double-click to edit)
 view_providers_more   view providers of the Segment, Smooth segment and Remove knots objects
 
-Saved documents name the view provider classes by module path: keep them in
-``view_providers`` / ``view_providers_more``.
+Saved documents name the view provider classes by module path
+(``freecad_sketchwb.gui.view_providers.ViewProviderSmooth`` / ``ViewProviderFit``,
+``freecad_sketchwb.gui.view_providers_more.ViewProviderSegment`` /
+``ViewProviderSmoothSegment`` / ``ViewProviderRemoveKnots``): keep each class
+importable at its path (a re-export left behind when one moves).
 """

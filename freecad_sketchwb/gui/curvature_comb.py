@@ -1,6 +1,6 @@
 """Curvature comb overlay: teeth along the normal, scaled by curvature, in the 3D view.
 
-:func:`edge_combs` is headless (Part edges -> :class:`core.curvature.Comb` in
+:func:`edge_combs` is headless (Part edges -> :class:`sketchwb_core.curvature.Comb` in
 global coordinates, through the exact Part bridge); :class:`CombOverlay` draws
 combs as a Coin sub-graph that is not part of the document (like
 :mod:`.preview`): one line per tooth and the envelope through the tooth tips,
@@ -23,15 +23,15 @@ ENVELOPE_COLOR = (0.85, 0.1, 0.45)
 
 def edge_curves(edges: Sequence) -> list:
     """Core curves (3-D poles, global coordinates) of Part edges, converted exactly
-    where OCC's data allows (:func:`freecad_sketchwb.part_bridge.convert_edge`)."""
-    from freecad_sketchwb import part_bridge as pb
+    where OCC's data allows (:func:`freecad_sketchwb.fcbridge.curves.convert_edge`)."""
+    from freecad_sketchwb.fcbridge import curves as pb
 
     return [pb.convert_edge(e, dim=3).curve for e in edges]
 
 
 def edge_combs(edges: Sequence, n_teeth: int = 200, scale: float | None = None) -> list:
-    """Combs of Part edges; ``scale=None``: :func:`core.curvature.auto_scale` over all of them."""
-    from core.curvature import auto_scale, comb
+    """Combs of Part edges; ``scale=None``: :func:`sketchwb_core.curvature.auto_scale` over all of them."""
+    from sketchwb_core.curvature import auto_scale, comb
 
     curves = edge_curves(edges)
     s = auto_scale(curves) if scale is None else float(scale)
@@ -52,7 +52,7 @@ class CombOverlay(SceneOverlay):
         return int(self.teeth_lines.numVertices.getNum()) if self.teeth_coords.point.getNum() else 0
 
     def set_combs(self, combs: Sequence) -> None:
-        """Show ``combs`` (:class:`core.curvature.Comb`, 3-D points): a line per tooth, an envelope per comb."""
+        """Show ``combs`` (:class:`sketchwb_core.curvature.Comb`, 3-D points): a line per tooth, an envelope per comb."""
         if not combs:
             self.clear()
             return

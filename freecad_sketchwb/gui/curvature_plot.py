@@ -22,7 +22,7 @@ SAMPLES = 400
 def curvature_series(curves: Sequence, samples: int = SAMPLES) -> tuple[list, list, bool]:
     """Per curve: arc lengths (continuing from the previous curve) and curvature;
     and whether the curvature is signed."""
-    from core.curvature import arc_length, curvature_vector
+    from sketchwb_core.curvature import arc_length, curvature_vector
 
     P = np.vstack([np.asarray(c(np.linspace(*c.domain, 50)))[:, :3] for c in curves])
     if P.shape[1] == 2:

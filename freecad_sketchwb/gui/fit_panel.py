@@ -29,7 +29,7 @@ class FitTaskPanel(PreviewPanel):
 
     def __init__(self, links: Sequence[tuple[Any, Sequence[str]]], level: int | None = None,
                  tremor_filter: bool = False, strength: float | None = None, edit_object=None):
-        from core.fitting import clean_points
+        from sketchwb_core.fitting import clean_points
         from freecad_sketchwb.features.sources import resolve_points
 
         self.links = [(o, tuple(s)) for o, s in links]

@@ -169,7 +169,7 @@ class LevelPanel(PreviewPanel):
     def _update_deviation(self) -> None:
         if self.closed or not self.valid:
             return
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         try:
             text = self.deviation_text()

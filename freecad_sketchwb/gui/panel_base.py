@@ -109,7 +109,7 @@ class PreviewPanel:
 
     def refresh(self) -> None:
         """Recompute the preview; show the error instead when the input is refused."""
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         try:
             self.compute()

@@ -218,7 +218,7 @@ class RemoveKnotsTaskPanel(PreviewPanel):
     def _show(self, key, res, err, ms) -> None:
         import numpy as np
 
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         self._shown_key = key
         if err is not None:

@@ -1,7 +1,7 @@
 """The Sketch stroke task panel: draw strokes, edit levels per segment, undo, commit.
 
 While the panel is open the 3D view records strokes (:mod:`.stroke_recorder`).
-Each stroke is analysed on release (:class:`core.stroke_session.SketchSession`:
+Each stroke is analysed on release (:class:`sketchwb_core.stroke_session.SketchSession`:
 fit, tremor filter, segmentation, split) and shown: the raw stroke in grey,
 the segments in blue, the proposed split points in red, the selected segment
 in orange.  The panel edits the session only (nothing in the document):
@@ -16,7 +16,7 @@ in orange.  The panel edits the session only (nothing in the document):
   Drop point (the split point at the end of the selected segment), Delete (the selected stroke);
 * an open stroke whose end comes within :data:`SNAP_PIXELS` pixels (or 8 % of its
   length) of a free end of an earlier open stroke is joined to it
-  (:meth:`core.stroke_session.SketchSession.add_stroke`): a coincident constraint in the sketch.
+  (:meth:`sketchwb_core.stroke_session.SketchSession.add_stroke`): a coincident constraint in the sketch.
 
 The panel is laid out for a narrow combo view (250 px): wrapped labels, short
 list rows (the details in each row's tooltip), combo boxes that may shrink.
@@ -98,7 +98,7 @@ class SketchStrokePanel(PreviewPanel):
     OVERLAYS = ("recorder", "overlay")
 
     def __init__(self, doc, plane, view=None):
-        from core.stroke_session import SketchSession
+        from sketchwb_core.stroke_session import SketchSession
 
         self.session = SketchSession()
         self.plane = plane
@@ -215,7 +215,7 @@ class SketchStrokePanel(PreviewPanel):
 
     # ------------------------------------------------------------- events
     def on_stroke(self, points, times, pressure) -> None:
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         t0 = time.perf_counter()
         try:
@@ -242,7 +242,7 @@ class SketchStrokePanel(PreviewPanel):
 
     # ------------------------------------------------------------ actions
     def _edit(self, fn) -> None:
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         if self.target is None:
             return
@@ -415,8 +415,8 @@ class SketchStrokePanel(PreviewPanel):
         return []
 
     def accept(self) -> bool:
-        from core.bspline import CurveError
-        from freecad_sketchwb import sketcher_out as so
+        from sketchwb_core.bspline import CurveError
+        from freecad_sketchwb.fcbridge import sketcher as so
 
         if self.closed:
             return True

@@ -4,7 +4,7 @@ The chain around the selected edge is resolved once when the panel opens
 (:class:`~freecad_sketchwb.features.smooth_segment.SmoothSegmentSession`,
 with the segment's uniform refit); the slider runs over the segment's real
 levels ``0 .. FinestLevel`` in steps of ``1 / STEPS_PER_LEVEL``, each change
-recomputes :func:`core.splitting.smooth_segment` of the refit and redraws the
+recomputes :func:`sketchwb_core.splitting.smooth_segment` of the refit and redraws the
 smoothed segment (orange) in the 3D view, the neighbours staying as they are.
 The deviation from the original segment (the exact computation) follows once
 the slider rests (:data:`DEVIATION_DELAY_MS`).  OK commits

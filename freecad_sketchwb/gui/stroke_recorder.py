@@ -73,7 +73,7 @@ class WorkPlane:
                              list(r.multVec(App.Vector(1, 0, 0))), description, sketch)
 
     def placement(self):
-        from freecad_sketchwb.sketcher_out import plane_placement
+        from freecad_sketchwb.fcbridge.sketcher import plane_placement
 
         return plane_placement(self.o, self.n, self.u)
 
@@ -130,7 +130,7 @@ def choose_plane(selection, view) -> WorkPlane:
     ``selection``: ``Gui.Selection.getSelectionEx()``.  Raises CurveError for a
     selection that is neither empty, a sketch, nor a planar face.
     """
-    from core.bspline import CurveError
+    from sketchwb_core.bspline import CurveError
 
     sel = list(selection)
     if sel:
@@ -140,7 +140,7 @@ def choose_plane(selection, view) -> WorkPlane:
             return WorkPlane.from_placement(obj.getGlobalPlacement(), f"sketch {obj.Label}", sketch=obj)
         faces = [sub for sub in s.SubElementNames if sub.startswith("Face")]
         if faces:
-            from freecad_sketchwb.sketcher_out import global_face
+            from freecad_sketchwb.fcbridge.sketcher import global_face
 
             face = global_face(obj, faces[0])
             fp = _face_plane(face)

@@ -39,7 +39,7 @@ class ViewProviderSketchwb:
     def setEdit(self, vobj, mode: int = 0):
         if mode != 0:
             return None  # other modes (transform, ...): FreeCAD's default
-        from core.bspline import CurveError
+        from sketchwb_core.bspline import CurveError
 
         if Gui.Control.activeDialog():
             App.Console.PrintWarning("sketchwb: close the open task panel first\n")
@@ -76,22 +76,23 @@ class ViewProviderSketchwb:
 
 
 class ViewProviderLevel(ViewProviderSketchwb):
-    """An object with Source, Level and Continuity, edited in the level panel :attr:`PANEL`
-    (dotted path of a :class:`.level_controls.LevelPanel` class)."""
+    """An object with Source, Level and Continuity, edited in the level panel
+    :meth:`panel_class` returns (a :class:`.level_controls.LevelPanel`)."""
 
-    PANEL = ""
+    def panel_class(self):  # pragma: no cover - overridden
+        raise NotImplementedError
 
     def panel(self, obj):
-        import importlib
-
-        module, _, name = self.PANEL.rpartition(".")
-        cls = getattr(importlib.import_module(module), name)
-        return cls(obj.Source, level=obj.Level, continuity=obj.Continuity, edit_object=obj)
+        return self.panel_class()(obj.Source, level=obj.Level, continuity=obj.Continuity, edit_object=obj)
 
 
 class ViewProviderSmooth(ViewProviderLevel):
     ICON = "smooth"
-    PANEL = "freecad_sketchwb.gui.smooth_panel.SmoothTaskPanel"
+
+    def panel_class(self):
+        from .smooth_panel import SmoothTaskPanel
+
+        return SmoothTaskPanel
 
 
 class ViewProviderFit(ViewProviderSketchwb):
@@ -101,7 +102,7 @@ class ViewProviderFit(ViewProviderSketchwb):
         from .fit_panel import FitTaskPanel
 
         if not obj.Source:
-            from core.bspline import CurveError
+            from sketchwb_core.bspline import CurveError
 
             raise CurveError("this Fit holds its points itself; change Level or TremorFilter in the property editor")
         return FitTaskPanel(

@@ -32,7 +32,11 @@ class ViewProviderSegment(ViewProviderSketchwb):
 
 class ViewProviderSmoothSegment(ViewProviderLevel):
     ICON = "smooth_segment"
-    PANEL = "freecad_sketchwb.gui.smooth_segment_panel.SmoothSegmentTaskPanel"
+
+    def panel_class(self):
+        from .smooth_segment_panel import SmoothSegmentTaskPanel
+
+        return SmoothSegmentTaskPanel
 
 
 class ViewProviderRemoveKnots(ViewProviderSketchwb):

@@ -37,7 +37,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Shape  # noqa: E402
 from OCP.TopTools import TopTools_IndexedMapOfShape  # noqa: E402
 
 from freecad_sketchwb import cli, edges  # noqa: E402
-from freecad_sketchwb.cmd_batch import _ProgressBar, process_file  # noqa: E402
+from freecad_sketchwb.cli.batch import _ProgressBar, process_file  # noqa: E402
 
 
 # ----------------------------------------------- independent OpenCASCADE side
@@ -196,7 +196,6 @@ def test_screw_at_a_level_below_each_edges_finest(shared_data, out_dir):
     assert all(e["poles_after"] == 2 ** int(np.ceil(e["level"])) + 3 for e in replaced)
 
 
-@pytest.mark.skipif(not edges.knot_removal_available(), reason="core.knot_removal does not exist yet")
 def test_screw_remove_knots(shared_data, out_dir):
     src = shared_data / "cad" / "screw.step"
     report, out = batch_once(src, out_dir, operation="remove-knots")
@@ -257,16 +256,6 @@ def test_missing_input_and_bad_options(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_remove_knots_without_the_module_is_refused_before_anything(shared_data, tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "core.knot_removal", None)
-    out = tmp_path / "out.step"
-    rc, _, err = run_cli(
-        "batch", str(shared_data / "cad" / "screw.step"), "--operation", "remove-knots", "-o", str(out), capsys=capsys
-    )
-    assert rc == 2 and "not available yet" in err
-    assert not out.exists()
-
-
 def test_progress_bar_draws_on_a_stream():
     s = io.StringIO()
     bar = _ProgressBar(s, width=10)
@@ -303,7 +292,7 @@ def test_faces_that_fail_after_the_rebuild_get_their_edges_back():
     edge 5 spoils face 2; it alone is taken back."""
     from types import SimpleNamespace
 
-    from freecad_sketchwb.cmd_batch import _rebuild_checked
+    from freecad_sketchwb.cli.batch import _rebuild_checked
 
     def replace_edges(shape, current):
         return frozenset(current)

@@ -25,9 +25,9 @@ from OCP.Geom import Geom_Circle, Geom_OffsetCurve  # noqa: E402
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt  # noqa: E402
 from OCP.TopoDS import TopoDS_Edge  # noqa: E402
 
-from core.bspline import CurveError  # noqa: E402
-from core.multires import Multiresolution  # noqa: E402
-from core.smoothing import to_uniform_level  # noqa: E402
+from sketchwb_core.bspline import CurveError  # noqa: E402
+from sketchwb_core.multires import Multiresolution  # noqa: E402
+from sketchwb_core.smoothing import resolve_level, smooth_to_tolerance  # noqa: E402
 from freecad_sketchwb import edges  # noqa: E402
 from freecad_sketchwb import occ  # noqa: E402
 
@@ -103,11 +103,10 @@ def test_smoothing_result_reports_the_true_deviation(lib):
 
 def test_levels_negative_count_down_from_the_finest_and_bad_levels_are_refused():
     e = make("build123d")
-    fine, _ = to_uniform_level(edges.edge_to_curve(e))
-    n = Multiresolution.from_curve(fine).finest
-    assert edges.resolve_level(-1, n) == n - 1
-    assert edges.resolve_level(-100, n) == 0.0
-    assert edges.resolve_level(2.5, n) == 2.5
+    n = Multiresolution.of_curve(edges.edge_to_curve(e)).multires.finest
+    assert resolve_level(-1, n) == n - 1
+    assert resolve_level(-100, n) == 0.0
+    assert resolve_level(2.5, n) == 2.5
     with pytest.raises(CurveError, match="finer than the curve's finest level"):
         edges.smooth_edge(e, n + 1)
     with pytest.raises(CurveError, match="level must be a number"):
@@ -119,8 +118,8 @@ def test_levels_negative_count_down_from_the_finest_and_bad_levels_are_refused()
 def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
     c = edges.edge_to_curve(make("build123d"))
     tol = 0.05
-    res = edges.smooth_to_tolerance(c, tol, "C1")
-    mr = Multiresolution.from_curve(to_uniform_level(c)[0])
+    res = smooth_to_tolerance(c, tol, "C1")
+    mr = Multiresolution.of_curve(c).multires
     u = np.linspace(*c.domain, 30001)
 
     def dist(L):  # parametric distance, independent grid
@@ -161,7 +160,7 @@ def test_periodic_edges_are_unperiodized_and_stay_closed(lib):
 
 
 def test_curves_without_an_exact_form_are_refused_clearly():
-    base = occ.curve_to_geom(edges.edge_to_curve(make("build123d")))
+    base = occ.to_geometry(edges.edge_to_curve(make("build123d")))
     off = bd.Edge(BRepBuilderAPI_MakeEdge(Geom_OffsetCurve(base, 0.1, gp_Dir(0, 0, 1))).Edge())
     with pytest.raises(CurveError, match="OffsetCurve, which has no exact B-spline form"):
         edges.smooth_edge(off, -1)
@@ -182,11 +181,11 @@ def test_fit_edge_through_points_in_each_type():
     e_bd = edges.fit_edge([bd.Vector(*p) for p in pts], like=bd.Edge)
     e_cq = edges.fit_edge([cq.Vector(*p) for p in pts], like=cq.Edge)
     assert type(e_bd) is bd.Edge and type(e_cq) is cq.Edge
-    from core.deviation import point_to_curve_distances
+    from sketchwb_core.distance_estimate import estimate_point_distances
 
     for e in (raw, e_bd, e_cq):
         c = edges.edge_to_curve(e)
-        assert point_to_curve_distances(pts, c).max() <= 1e-4
+        assert estimate_point_distances(pts, c).max() <= 1e-4
         assert np.allclose(occ_points(e, 2)[[0, -1]], pts[[0, -1]], atol=1e-12)  # ends interpolated
     filtered = edges.fit_edge(pts + np.random.default_rng(0).normal(0, 0.01, pts.shape), tremor="auto")
     assert isinstance(filtered, TopoDS_Edge)
@@ -209,22 +208,6 @@ def test_split_edge_keeps_the_type_and_the_curve(lib):
         assert np.abs(P - c(np.linspace(bounds[k], bounds[k + 1], 101))).max() <= 1e-12 * np.abs(c.poles).max()
 
 
-def test_segmentation_says_clearly_when_it_is_not_there(monkeypatch):
-    monkeypatch.setitem(sys.modules, "core.segmentation", None)  # as if the module did not exist
-    err = pytest.raises(edges.FeatureNotAvailable, edges.segment_edge, make("build123d"))
-    assert isinstance(err.value, CurveError) and isinstance(err.value, NotImplementedError)
-    assert "segmentation is not available yet" in str(err.value)
-    assert not edges.segmentation_available()
-
-
-def test_knot_removal_says_clearly_when_it_is_not_there(monkeypatch):
-    monkeypatch.setitem(sys.modules, "core.knot_removal", None)
-    with pytest.raises(edges.FeatureNotAvailable, match="knot removal is not available yet"):
-        edges.remove_knots_edge(make("cadquery"), count=1)
-    assert not edges.knot_removal_available()
-
-
-@pytest.mark.skipif(not edges.segmentation_available(), reason="core.segmentation does not exist yet")
 @pytest.mark.parametrize("lib", ["build123d", "cadquery"])
 def test_segment_edge_keeps_the_type_and_finds_a_corner(lib):
     # a plane edge, tilted out of z = 0, with a right-angle corner at (10, 0)
@@ -240,7 +223,6 @@ def test_segment_edge_keeps_the_type_and_finds_a_corner(lib):
         edges.segment_edge(make(lib))  # the wave leaves every plane
 
 
-@pytest.mark.skipif(not edges.knot_removal_available(), reason="core.knot_removal does not exist yet")
 @pytest.mark.parametrize("lib", ["build123d", "cadquery"])
 def test_remove_knots_edge_keeps_the_type_the_ends_and_the_tolerance(lib):
     e = make(lib)
@@ -279,3 +261,14 @@ def test_documented_examples_run(index, tmp_path, monkeypatch, capsys):
     code = _doc_blocks()[index]
     exec(compile(code, f"docs/headless_api.md[{index}]", "exec"), {"__name__": "__doc_example__"})
     assert capsys.readouterr().out.strip()  # the example prints its results
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+    out: list[str] = []
+    for test in doctest.DocTestFinder().find(edges, edges.__name__):
+        runner.run(test, out=out.append)
+    failed, attempted = runner.summarize(verbose=False)
+    assert attempted >= 20 and failed == 0, "".join(out)

@@ -26,7 +26,7 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE  # noqa: E402
 from OCP.TopExp import TopExp  # noqa: E402
 from OCP.TopTools import TopTools_IndexedMapOfShape  # noqa: E402
 
-from core.bspline import BSplineCurve, CurveError, clamped_knots  # noqa: E402
+from sketchwb_core.bspline import BSplineCurve, CurveError, clamped_knots  # noqa: E402
 from freecad_sketchwb import occ  # noqa: E402
 
 
@@ -101,8 +101,8 @@ CASES = [
 @pytest.mark.parametrize("case", CASES)
 def test_core_occ_core_round_trip_is_identical(case):
     c = random_curve(**case)
-    g = occ.curve_to_geom(c)
-    back = occ.geom_to_curve(g, dim=c.dim)
+    g = occ.to_geometry(c)
+    back = occ.from_geometry(g, dim=c.dim)
     assert back.degree == c.degree
     np.testing.assert_array_max_ulp(back.knots, c.knots, maxulp=0)
     assert np.max(np.abs(back.poles - c.poles)) <= 1e-15
@@ -119,7 +119,7 @@ def test_core_occ_core_round_trip_is_identical(case):
 @pytest.mark.parametrize("case", CASES)
 def test_occ_evaluates_the_converted_curve_like_the_core(case):
     c = random_curve(**case, seed=3)
-    g = occ.curve_to_geom(c)
+    g = occ.to_geometry(c)
     u = np.linspace(*c.domain, 301)
     scale = np.abs(c.poles).max()
     assert np.abs(occ_values(g, u) - as3(c(u))).max() <= 1e-12 * scale
@@ -129,17 +129,17 @@ def test_occ_evaluates_the_converted_curve_like_the_core(case):
 
 def test_two_dimensional_curves_lie_in_z0_and_dim2_refuses_others():
     c = random_curve(dim=2)
-    g = occ.curve_to_geom(c)
+    g = occ.to_geometry(c)
     assert all(g.Pole(i).Z() == 0.0 for i in range(1, g.NbPoles() + 1))
     with pytest.raises(CurveError, match="z = 0"):
-        occ.geom_to_curve(occ.curve_to_geom(random_curve(dim=3)), dim=2)
+        occ.from_geometry(occ.to_geometry(random_curve(dim=3)), dim=2)
 
 
 def test_degree_above_occ_limit_is_refused():
     t = clamped_knots([0.0, 1.0], 26)
     c = BSplineCurve(26, t, np.random.default_rng(0).normal(size=(27, 3)))
     with pytest.raises(CurveError, match="degrees up to 25"):
-        occ.curve_to_geom(c)
+        occ.to_geometry(c)
 
 
 # -------------------------------------------------- OCC -> core
@@ -149,7 +149,7 @@ def test_periodic_curve_is_unperiodized_exactly():
     P = np.c_[np.cos(ang), np.sin(ang), 0.2 * np.sin(2 * ang)]
     g = occ_bspline(P, range(7), [1] * 7, 3, periodic=True)
     assert g.IsPeriodic()
-    c = occ.geom_to_curve(g)
+    c = occ.from_geometry(g)
     assert c.domain == (0.0, 6.0)
     u = np.linspace(0, 6, 401)
     assert np.abs(c(u) - occ_values(g, u)).max() <= 1e-14
@@ -161,7 +161,7 @@ def test_periodic_range_across_the_origin_is_cut_exactly():
     ang = np.linspace(0, 2 * np.pi, 7)[:-1]
     P = np.c_[np.cos(ang), np.sin(ang), np.zeros(6)]
     g = occ_bspline(P, range(7), [1] * 7, 3, periodic=True)
-    c = occ.geom_to_curve(g, 4.5, 7.5)  # 7.5 is 1.5 in the next period
+    c = occ.from_geometry(g, 4.5, 7.5)  # 7.5 is 1.5 in the next period
     assert c.domain == (4.5, 7.5)
     u = np.linspace(4.5, 7.5, 301)
     assert np.abs(c(u) - occ_values(g, u)).max() <= 1e-14
@@ -169,11 +169,11 @@ def test_periodic_range_across_the_origin_is_cut_exactly():
 
 def test_trimmed_edge_converts_the_used_part_only():
     c = random_curve(seed=5)
-    g = occ.curve_to_geom(c)
+    g = occ.to_geometry(c)
     a, b = c.domain
     u0, u1 = a + 0.3 * (b - a), a + 0.7 * (b - a)
     edge = BRepBuilderAPI_MakeEdge(g, u0, u1).Edge()
-    ec = occ.edge_curve(edge)
+    ec = occ.convert_edge(edge)
     assert ec.trimmed and ec.exact and ec.range == (u0, u1)
     assert ec.curve.domain == (u0, u1)
     u = np.linspace(u0, u1, 301)
@@ -184,7 +184,7 @@ def test_rational_periodic_circle_is_converted_exactly():
     circle = Geom_Circle(gp_Ax2(gp_Pnt(1, 2, 3), gp_Dir(0, 0, 1)), 2.5)
     g = GeomConvert.CurveToBSplineCurve_s(circle)  # a periodic rational B-spline
     assert g.IsPeriodic() and g.IsRational()
-    c = occ.geom_to_curve(g)
+    c = occ.from_geometry(g)
     assert c.is_rational
     u = np.linspace(*c.domain, 501)
     P = c(u)
@@ -195,13 +195,13 @@ def test_rational_periodic_circle_is_converted_exactly():
 
 def test_edges_of_every_kind():
     line = BRepBuilderAPI_MakeEdge(gp_Pnt(0, 0, 0), gp_Pnt(3, 4, 0)).Edge()
-    ec = occ.edge_curve(line)
+    ec = occ.convert_edge(line)
     assert ec.kind == "Line" and ec.exact and ec.curve.degree == 1
     assert np.allclose(ec.curve(np.array(ec.curve.domain)), [[0, 0, 0], [3, 4, 0]], atol=1e-15)
 
     circle = Geom_Circle(gp_Ax2(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 2.0)
     arc = BRepBuilderAPI_MakeEdge(circle, 0.3, 2.0).Edge()
-    ec = occ.edge_curve(arc)
+    ec = occ.convert_edge(arc)
     assert ec.kind == "Circle" and ec.curve.is_rational
     P = ec.curve.sample(400)
     assert np.abs(np.linalg.norm(P, axis=1) - 2.0).max() <= 1e-13
@@ -212,26 +212,26 @@ def test_edges_of_every_kind():
     for i, p in enumerate([(0, 0, 0), (1, 2, 0), (3, 2, 1), (4, 0, 0)], 1):
         poles.SetValue(i, gp_Pnt(*p))
     bez = Geom_BezierCurve(poles)
-    ec = occ.edge_curve(BRepBuilderAPI_MakeEdge(bez).Edge())
+    ec = occ.convert_edge(BRepBuilderAPI_MakeEdge(bez).Edge())
     assert ec.kind == "BezierCurve" and not ec.curve.is_rational
     u = np.linspace(0, 1, 101)
     assert np.abs(ec.curve(u) - occ_values(bez, u)).max() <= 1e-14
 
 
 def test_offset_curves_are_refused_or_approximated_within_the_stated_tolerance():
-    base = occ.curve_to_geom(random_curve(seed=2, dim=2))
+    base = occ.to_geometry(random_curve(seed=2, dim=2))
     off = Geom_OffsetCurve(base, 0.05, gp_Dir(0, 0, 1))
     edge = BRepBuilderAPI_MakeEdge(off).Edge()
     with pytest.raises(CurveError, match="OffsetCurve.*approx_tol"):
-        occ.edge_curve(edge)
-    ec = occ.edge_curve(edge, approx_tol=1e-5)
-    assert not ec.exact and 0 < ec.approx_error <= 1e-5
+        occ.convert_edge(edge)
+    ec = occ.convert_edge(edge, approx_tol=1e-5)
+    assert not ec.exact and 0 < ec.deviation <= 1e-5
     # the approximation keeps the parametrisation: compare at equal random parameters
     u0, u1 = ec.range
     u = np.sort(np.random.default_rng(0).uniform(u0, u1, 3001))
     assert np.linalg.norm(ec.curve(u) - occ_values(off, u), axis=1).max() <= 1e-5
     with pytest.raises(CurveError, match="cannot be approximated within"):
-        occ.edge_curve(edge, approx_tol=1e-14)
+        occ.convert_edge(edge, approx_tol=1e-14)
 
 
 def test_non_edges_and_degenerate_input_are_refused():
@@ -244,7 +244,7 @@ def test_non_edges_and_degenerate_input_are_refused():
         occ.as_topods_edge(3)
     infinite = BRepBuilderAPI_MakeEdge(Geom_Line(gp_Pnt(0, 0, 0), gp_Dir(1, 0, 0))).Edge()
     with pytest.raises(CurveError, match="infinite"):
-        occ.edge_curve(infinite)
+        occ.convert_edge(infinite)
 
 
 # ------------------------------------------------ build123d and cadquery
@@ -258,15 +258,15 @@ def test_build123d_and_cadquery_import_together_and_share_ocp():
     e_cq = cq.Edge.makeSpline([cq.Vector(*p) for p in pts])
     assert isinstance(e_bd.wrapped, TopoDS_Edge) and isinstance(e_cq.wrapped, TopoDS_Edge)
     for e in (e_bd, e_cq):
-        ec = occ.edge_curve(e)
+        ec = occ.convert_edge(e)
         g = BRep_Tool.Curve_s(e.wrapped, 0.0, 0.0)
         u = np.linspace(*ec.curve.domain, 101)
         assert np.abs(ec.curve(u) - occ_values(g, u)).max() <= 1e-13
         assert np.allclose(ec.curve(ec.curve.domain[0]), pts[0], atol=1e-12)
     # each library's edge comes back as its own type, and a raw edge as a raw edge
-    assert type(occ.wrap_like(occ.make_edge(occ.edge_curve(e_bd).curve), e_bd)) is bd.Edge
-    assert type(occ.wrap_like(occ.make_edge(occ.edge_curve(e_cq).curve), e_cq)) is cq.Edge
-    assert isinstance(occ.wrap_like(occ.make_edge(occ.edge_curve(e_cq).curve), e_cq.wrapped), TopoDS_Edge)
+    assert type(occ.wrap_like(occ.to_edge(occ.convert_edge(e_bd).curve), e_bd)) is bd.Edge
+    assert type(occ.wrap_like(occ.to_edge(occ.convert_edge(e_cq).curve), e_cq)) is cq.Edge
+    assert isinstance(occ.wrap_like(occ.to_edge(occ.convert_edge(e_cq).curve), e_cq.wrapped), TopoDS_Edge)
 
 
 def test_reversed_edges_keep_their_orientation():
@@ -276,23 +276,23 @@ def test_reversed_edges_keep_their_orientation():
 
     e = bd.Edge.make_spline([(0, 0, 0), (1, 2, 0), (3, 1, 1), (4, 3, 0)])
     rev = bd.Edge(TopoDS.Edge_s(e.wrapped.Reversed()))
-    ec = occ.edge_curve(rev)
+    ec = occ.convert_edge(rev)
     assert ec.reversed
-    out = occ.wrap_like(occ.make_edge(ec.curve), rev)
+    out = occ.wrap_like(occ.to_edge(ec.curve), rev)
     assert out.wrapped.Orientation() == TopAbs_REVERSED
     assert np.allclose(tuple(out.start_point()), tuple(rev.start_point()), atol=1e-12)
 
 
 def test_split_edge_is_exact_and_shares_vertices():
     c = random_curve(seed=7)
-    edge = occ.make_edge(c)
+    edge = occ.to_edge(c)
     a, b = c.domain
     cuts = [a + 0.25 * (b - a), a + 0.6 * (b - a)]
     pieces = occ.split_edge(edge, cuts)
     assert len(pieces) == 3
     bounds = [a, *cuts, b]
     for k, p in enumerate(pieces):
-        pc = occ.edge_curve(p).curve
+        pc = occ.convert_edge(p).curve
         assert pc.domain == pytest.approx((bounds[k], bounds[k + 1]), abs=0)
         u = np.linspace(bounds[k], bounds[k + 1], 101)
         assert np.abs(pc(u) - c(u)).max() <= 1e-13 * np.abs(c.poles).max()
@@ -347,7 +347,7 @@ def test_failed_write_leaves_an_existing_file_alone(tmp_path, monkeypatch):
     def broken_read(p):
         raise CurveError("simulated read-back failure")
 
-    monkeypatch.setattr(occ, "read_shape", broken_read)
+    monkeypatch.setattr(occ.shapes, "read_shape", broken_read)  # write_shape reads back through it
     with pytest.raises(CurveError, match="simulated"):
         occ.write_shape(bd.Box(1, 1, 1).wrapped, path)
     assert path.read_text() == "precious\n"
@@ -362,7 +362,7 @@ def test_write_curves_step_writes_one_edge_per_curve(tmp_path):
     recs = occ.edge_records(back)
     assert len(recs) == 3
     # each written curve is one of the edges (STEP keeps 15+ significant digits)
-    got = [occ.edge_curve(r.edge).curve for r in recs]
+    got = [occ.convert_edge(r.edge).curve for r in recs]
     for c in curves:
         u = np.linspace(*c.domain, 51)
         best = min(np.abs(g(np.linspace(*g.domain, 51)) - as3(c(u))).max() for g in got)

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
+from sketchwb_core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
 from oracles import cox_de_boor, cox_de_boor_derivative
 
 

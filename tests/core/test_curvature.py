@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve, CurveError, uniform_knots
-from core.curvature import arc_length, auto_scale, comb, curvature, curvature_vector, signed_curvature
+from sketchwb_core.bspline import BSplineCurve, CurveError, uniform_knots
+from sketchwb_core.curvature import arc_length, auto_scale, comb, curvature, curvature_vector, signed_curvature
 
 
 def circle(r: float, centre=(0.0, 0.0), dim: int = 2) -> BSplineCurve:

@@ -10,12 +10,12 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from core.bspline import CurveError
-from core.expr import FUNCTIONS, MAX_LENGTH, parse_expression
+from sketchwb_core.bspline import CurveError
+from sketchwb_core.expr import FUNCTIONS, MAX_LENGTH, parse_expression
 
 # ------------------------------------------------------------------ oracle
 # Expression trees of the test's own, rendered to text, evaluated with the math
-# module (scalar, independent of core.expr's numpy evaluator).
+# module (scalar, independent of sketchwb_core.expr's numpy evaluator).
 MATH = {
     "exp": math.exp, "log": math.log, "sqrt": math.sqrt, "sin": math.sin, "cos": math.cos,
     "tan": math.tan, "sinh": math.sinh, "cosh": math.cosh, "tanh": math.tanh, "abs": abs,
@@ -262,3 +262,12 @@ def test_power_with_a_constant_valued_exponent_at_a_negative_base():
     d = parse_expression("-(x**(x/x))").derivative()
     assert float(d(np.array(-1.0))) == pytest.approx(-1.0)
     assert float(d.derivative()(np.array(-1.0))) == pytest.approx(0.0)
+
+
+def test_power_of_a_negative_constant_base():
+    # found by hypothesis: ((0 - 1)**(x/x))' is 0 (the value is -1 throughout), not nan from log(-1);
+    # where c**b is not real its derivative is not either
+    d = parse_expression("-(-((0 - 1)**(x/x)))").derivative()
+    assert np.array_equal(d(np.array([1.0, 0.3, -1.7])), [0.0, 0.0, 0.0])
+    assert np.isnan(parse_expression("(-2)**x").derivative()(np.array([0.5])))[0]
+    assert float(parse_expression("2**x").derivative()(np.array(1.0))) == pytest.approx(2 * np.log(2))

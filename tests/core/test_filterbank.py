@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from core import filterbank as fb
-from core.bspline import CurveError
+from sketchwb_core import filterbank as fb
+from sketchwb_core.bspline import CurveError
 from oracles import cox_de_boor, gauss_nodes, uniform_level_knots
 
 

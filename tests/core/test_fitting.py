@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
-from core.bspline import CurveError
-from core.fitting import chord_parameters, default_level, fit_stroke
+from sketchwb_core.bspline import CurveError
+from sketchwb_core.fitting import chord_parameters, default_level, fit_stroke
 from oracles import cox_de_boor, uniform_level_knots
 
 

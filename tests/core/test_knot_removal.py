@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-import core.knot_removal as kr
-from core.bspline import BSplineCurve, CurveError
-from core.knot_insertion import insert_knot
-from core.knot_removal import lsq_refit, remove_knot, remove_knots
+import sketchwb_core.knot_removal as kr
+from sketchwb_core.bspline import BSplineCurve, CurveError
+from sketchwb_core.knot_insertion import insert_knot
+from sketchwb_core.knot_removal import remove_knot, remove_knots
+from sketchwb_core.refit import lsq_refit
 from oracles import cox_de_boor, cox_de_boor_derivative, gauss_nodes
 
 
@@ -167,26 +168,18 @@ def test_rational_curves_take_the_standard_method():
         remove_knots(c, count=1, method="lsq")
 
 
-def test_optimal_method_without_its_module_is_refused_clearly(monkeypatch):
-    monkeypatch.setattr(kr, "_optimal_function", lambda: None)
-    c = curve(3, seed=1)
-    with pytest.raises(CurveError, match="optimal method needs core.optimal_knots"):
-        remove_knots(c, count=1, method="optimal")
-    assert "optimal" not in kr.available_methods(c)
-
-
 def test_optimal_method_plugs_in_through_the_registry(monkeypatch):
     calls = []
 
     def fake_optimal(crv, knot=None):
-        # a stand-in for core.optimal_knots.optimal_removal: the remaining knots, the L2 refit
+        # a stand-in for sketchwb_core.optimal_knots.optimal_removal: the remaining knots, the L2 refit
         calls.append(knot)
         t = np.array(crv.knots)
         i = int(np.searchsorted(t, knot, side="right") - 1)
         t = np.delete(t, i)
         return SimpleNamespace(knots=t, integrated=lsq_refit(crv, t))
 
-    monkeypatch.setattr(kr, "_optimal_function", lambda: fake_optimal)
+    monkeypatch.setattr(kr, "optimal_removal", fake_optimal)
     c = curve(3, seed=3)
     res = remove_knots(c, count=2, method="optimal")
     assert res.method == "optimal" and calls and res.curve.n_poles == c.n_poles - 2
@@ -204,7 +197,7 @@ def test_bad_arguments():
         remove_knots(c, count=1, tol=0.1)
     with pytest.raises(CurveError, match="tol must be a finite"):
         remove_knots(c, tol=-1)
-    with pytest.raises(CurveError, match="count must be an integer"):
+    with pytest.raises(CurveError, match=r"count must be a whole number >= 0, got 1\.5"):
         remove_knots(c, count=1.5)
     with pytest.raises(CurveError, match="interior knot copies"):
         remove_knots(c, count=100)

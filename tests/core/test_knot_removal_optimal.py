@@ -3,8 +3,7 @@
 Oracles: a convex minimax problem solved independently by SLSQP in epigraph
 form; the L2 refit (the minimax fit is never farther in the maximum norm);
 the thesis's one-knot comparison (table 3.6 kind) measured by the project's
-two-sided distance, with Tiller's removal and the L2 refit as the yardsticks
-named in issue 6.
+two-sided distance, with Tiller's removal and the L2 refit as the yardsticks.
 """
 
 from __future__ import annotations
@@ -15,8 +14,9 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from core.bspline import BSplineCurve, CurveError, clamped_knots
-from core.knot_removal import lsq_refit, minimax_refit, remove_knot
+from sketchwb_core.bspline import BSplineCurve, CurveError, clamped_knots
+from sketchwb_core.knot_removal import remove_knot
+from sketchwb_core.refit import lsq_refit, minimax_refit
 
 
 def random_cubic(n_inner: int, rng) -> BSplineCurve:
@@ -101,7 +101,7 @@ def test_optimal_method_keeps_c1_ends():
 
 
 def test_one_knot_table_optimal_at_least_as_good_as_the_refit():
-    """Issue 6: best knot per method, median two-sided error over random curves
+    """Thesis table 3.6 kind: best knot per method, median two-sided error over random curves
     with 6 and 9 interior knots.  The L2 refit is about 0.4 of Tiller's error;
     the optimal method must do at least as well (a 5% margin for the sample)."""
     rng = np.random.default_rng(2009)

@@ -18,10 +18,10 @@ from numpy.polynomial import polynomial as P
 from scipy.integrate import quad
 from scipy.optimize import minimize
 
-from core.bspline import CurveError
-from core.l1_error import best_values, l1_error, quarter_lines
-from core.l1_linear import asymptotic_l1_error, convexity, hamideh_knots, ks_knots, nonconvex_knots
-from core.real_function import Function
+from sketchwb_core.bspline import CurveError
+from sketchwb_core.l1_error import best_values, l1_error, quarter_lines
+from sketchwb_core.l1_linear import asymptotic_l1_error, convexity, hamideh_knots, ks_knots, nonconvex_knots
+from sketchwb_core.real_function import Function
 
 CUBIC = [0.0, 0.0, 1.0, 1.0]  # x^2 + x^3 on [0, 1] (thesis ch. 3)
 QUARTIC = [0.0, 0.3, 0.0, 0.0, 1.0]  # x^4 + 0.3 x on [-1, 1]: strictly convex, f''(0) = 0
@@ -286,8 +286,8 @@ def test_convexity_detection():
         (dict(a="x", b=1.0, n_interior=2), r"two numbers"),
         (dict(a=0.0, b=1.0, n_interior=0), r"N >= 1"),
         (dict(a=0.0, b=1.0, n_interior=-3), r"N >= 1"),
-        (dict(a=0.0, b=1.0, n_interior=2.5), r"integer"),
-        (dict(a=0.0, b=1.0, n_interior=None), r"integer"),
+        (dict(a=0.0, b=1.0, n_interior=2.5), r"the number of interior knots must be a whole number, got 2\.5"),
+        (dict(a=0.0, b=1.0, n_interior=None), r"the number of interior knots must be a number, got None"),
         (dict(a=0.0, b=1.0, n_interior=None, knots=[0.5, 0.2]), r"strictly increasing"),
         (dict(a=0.0, b=1.0, n_interior=None, knots=[0.5, 1.2]), r"strictly inside"),
         (dict(a=0.0, b=1.0, n_interior=3, knots=[0.5, 0.7]), r"2 start knots given but 3"),

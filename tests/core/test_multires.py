@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from core.bspline import BSplineCurve, CurveError, uniform_knots
-from core.multires import Multiresolution
+from sketchwb_core.bspline import BSplineCurve, CurveError, uniform_knots
+from sketchwb_core.multires import Multiresolution
 from oracles import cox_de_boor, cox_de_boor_derivative, dense_projection, gauss_nodes
 
 
@@ -91,7 +91,7 @@ def test_reconstruction_and_sweep_edit():
     delta[3] = [0.3, -0.2]
     edited = mr.with_coarse_poles(2, mr.levels[2] + delta)
     # linearity: the change at the finest level is delta refined without details
-    from core import filterbank as fb
+    from sketchwb_core import filterbank as fb
 
     d = delta
     for k in range(3, 8):
@@ -139,3 +139,36 @@ def test_property_any_level_keeps_ends_and_never_beats_the_finer_level(n, seed, 
         x, w, f = dense_inputs(crv)
         err = lambda c: np.sum(w * np.sum((c(x) - f) ** 2, axis=1))
         assert err(mr.curve(j + 1, cont)) <= err(mr.curve(j, cont)) * (1 + 1e-9) + 1e-20
+
+
+@pytest.mark.parametrize("cont", ["C0", "C1", "C2"])
+def test_fractional_levels_keep_the_end_points_exactly(cont):
+    # the blend (1 - t) a + t a of two equal end poles may round; the end points may not move
+    for seed in range(6):
+        crv = fine_curve(n=6, seed=seed)
+        crv = crv.with_poles(crv.poles * 97.3 + 41.0)
+        mr = Multiresolution.from_curve(crv)
+        for L in (2.3, 3.71, 4.5, 5.999):
+            c = mr.curve(L, cont)
+            assert np.array_equal(c.poles[[0, -1]], crv.poles[[0, -1]]), (seed, L)
+
+
+def test_of_curve_is_the_refit_and_its_decomposition():
+    from sketchwb_core.bspline import clamped_knots
+    from sketchwb_core.multires import RefitDecomposition, to_uniform_level
+
+    rng = np.random.default_rng(3)
+    t = clamped_knots(np.r_[0.0, np.sort(rng.uniform(0, 2, 7)), 2.0], 3)
+    c = BSplineCurve(3, t, np.cumsum(rng.normal(size=(t.size - 4, 2)), axis=0))
+    dec = Multiresolution.of_curve(c)
+    assert isinstance(dec, RefitDecomposition)
+    fine, dev = to_uniform_level(c)
+    assert np.array_equal(dec.refit.poles, fine.poles) and dec.refit.domain == c.domain
+    assert dec.refit_deviation == dev > 0
+    assert 2**dec.multires.finest + 3 == fine.n_poles
+    assert np.array_equal(dec.multires.levels[dec.multires.finest], fine.poles)
+    uniform = fine_curve(n=5)
+    same = Multiresolution.of_curve(uniform)
+    assert same.refit is uniform and same.refit_deviation == 0.0 and same.multires.finest == 5
+    with pytest.raises(CurveError, match="takes a BSplineCurve"):
+        Multiresolution.of_curve(np.zeros((7, 2)))

@@ -9,9 +9,9 @@ import pytest
 from scipy.integrate import quad
 from scipy.interpolate import make_interp_spline
 
-from core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
-from core.l1_linear import hamideh_knots, ks_knots, nonconvex_knots
-from core.optimal_knots import (
+from sketchwb_core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
+from sketchwb_core.l1_linear import hamideh_knots, ks_knots, nonconvex_knots
+from sketchwb_core.optimal_knots import (
     curve_knots,
     curve_l1_error,
     integrate_twice,
@@ -229,7 +229,7 @@ def test_more_knots_approximate_better_and_beat_uniform_knots():
     errs = [optimal_cubic(C, n).l1_error for n in (4, 8, 16)]
     assert errs[0] > errs[1] > errs[2]
     # against the same construction on uniform knots (no optimisation)
-    from core.l1_error import quarter_lines
+    from sketchwb_core.l1_error import quarter_lines
 
     a, b = C.domain
     u = np.linspace(a, b, 10)

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from core.bspline import CurveError
-from core.points_io import load_curve_or_points, read_curve, read_points, read_strokes
+from sketchwb_core.bspline import CurveError
+from sketchwb_core.points_io import load_curve_or_points, read_curve, read_points, read_strokes
 
 
 def test_csv_variants(tmp_path):

@@ -18,10 +18,10 @@ import math
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve, CurveError, uniform_knots
-from core.fitting import fit_stroke
-from core.multires import Multiresolution
-from core.segmentation import (
+from sketchwb_core.bspline import BSplineCurve, CurveError, uniform_knots
+from sketchwb_core.fitting import fit_stroke
+from sketchwb_core.multires import Multiresolution
+from sketchwb_core.segmentation import (
     CORNER_TURN,
     END_FRACTION,
     GRAPH_SAMPLES,

@@ -7,8 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from core.bspline import CurveError
-from core.sketch_io import parse_scap, read_scap
+from sketchwb_core.bspline import CurveError
+from sketchwb_core.sketch_io import parse_scap, read_scap
 
 SMALL = """#100\t50
 @2

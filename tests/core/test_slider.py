@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve, CurveError, uniform_knots
-from core.multires import Multiresolution
-from core.slider import LevelSlider
+from sketchwb_core.bspline import BSplineCurve, CurveError, uniform_knots
+from sketchwb_core.multires import Multiresolution
+from sketchwb_core.slider import LevelSlider
 from oracles import cox_de_boor
 
 

@@ -3,10 +3,19 @@
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
-from core.deviation import hausdorff_deviation, parametric_deviation, point_to_curve_distances
-from core.fitting import fit_stroke
-from core.smoothing import default_tremor_strength, smooth, to_uniform_level, tremor_filter
+from sketchwb_core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
+from sketchwb_core.distance_estimate import estimate_hausdorff_distance, estimate_parametric_distance, estimate_point_distances
+from sketchwb_core.fitting import fit_stroke
+from sketchwb_core.multires import Multiresolution, to_uniform_level
+from sketchwb_core.distance_estimate import GridDistanceEstimate
+from sketchwb_core.smoothing import (
+    SEARCH_BISECTIONS,
+    default_tremor_strength,
+    resolve_level,
+    smooth,
+    smooth_to_tolerance,
+    tremor_filter,
+)
 
 
 def nonuniform_curve(degree=3, seed=0, a=2.0, b=7.0):
@@ -60,7 +69,7 @@ def test_smooth_any_curve(cont):
     D = np.linalg.norm(A[:, None, :] - B[None, :, :], axis=2)
     brute = max(D.min(axis=0).max(), D.min(axis=1).max())
     assert abs(r.deviation - brute) < 2e-3 * brute
-    assert r.deviation <= parametric_deviation(r.curve, c) + 1e-12
+    assert r.deviation <= estimate_parametric_distance(r.curve, c) + 1e-12
 
 
 def test_smooth_rational_curve_by_refit():
@@ -89,8 +98,8 @@ def test_tremor_filter_brings_the_stroke_closer_to_the_truth():
     assert 0.0 < strength <= 1.5
     filtered, level = tremor_filter(fit)
     assert level == pytest.approx(fit.level - strength)
-    d_fit = np.sqrt(np.mean(point_to_curve_distances(truth, fit.curve) ** 2))
-    d_filt = np.sqrt(np.mean(point_to_curve_distances(truth, filtered) ** 2))
+    d_fit = np.sqrt(np.mean(estimate_point_distances(truth, fit.curve) ** 2))
+    d_filt = np.sqrt(np.mean(estimate_point_distances(truth, filtered) ** 2))
     assert d_filt < 0.8 * d_fit
     # the ends are kept (C0)
     assert np.allclose(filtered(0.0), fit.curve(0.0)) and np.allclose(filtered(1.0), fit.curve(1.0))
@@ -107,4 +116,60 @@ def test_hausdorff_of_offset_circles():
     s = np.sqrt(0.5)
     q = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[1, 0], [1, 1], [0, 1]], [1, s, 1])
     q2 = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[1.1, 0], [1.1, 1.1], [0, 1.1]], [1, s, 1])
-    assert hausdorff_deviation(q, q2) == pytest.approx(0.1, abs=1e-6)
+    assert estimate_hausdorff_distance(q, q2) == pytest.approx(0.1, abs=1e-6)
+
+
+def test_negative_levels_count_down_from_the_finest():
+    c = nonuniform_curve(3, seed=4)
+    n = Multiresolution.of_curve(c).multires.finest
+    r = smooth(c, -1.5, "C1")
+    assert r.level == n - 1.5 and r.finest_level == n
+    assert np.array_equal(r.curve.poles, smooth(c, n - 1.5, "C1").curve.poles)
+    assert smooth(c, -100, "C0").level == 0.0
+    assert resolve_level(-1, 6) == 5 and resolve_level(-100, 6) == 0.0 and resolve_level(2.5, 6) == 2.5
+    with pytest.raises(CurveError, match=r"level must be a finite number in \[0, 6\] or negative .* "
+                                         r"finer than the curve's finest level 6"):
+        resolve_level(6.5, 6)
+    with pytest.raises(CurveError, match="level must be a number, got 'fine'"):
+        smooth(c, "fine")
+    with pytest.raises(CurveError, match="level must be a finite number, got nan"):
+        resolve_level(float("nan"), 6)
+
+
+def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
+    c = nonuniform_curve(3, seed=2)
+    tol = 0.05 * np.ptp(c.poles, axis=0).max()
+    res = smooth_to_tolerance(c, tol, "C1")
+    mr = Multiresolution.of_curve(c).multires
+    u = np.linspace(*c.domain, 30001)
+
+    def dist(L):  # parametric distance, an independent grid
+        return np.linalg.norm(mr.curve(L, "C1")(u) - c(u), axis=1).max()
+
+    assert res.deviation <= tol and dist(res.level) <= tol * 1.001
+    # a little coarser is out of tolerance (the search stops within 2**-SEARCH_BISECTIONS of a level)
+    assert res.level == 0 or dist(max(0.0, res.level - 2.0 ** -(SEARCH_BISECTIONS - 1))) > tol
+    assert res.deviation == pytest.approx(estimate_hausdorff_distance(res.curve, c))
+    fixed = smooth_to_tolerance(c, tol, "C1", level=-1)
+    assert fixed.level == mr.finest - 1
+    with pytest.raises(CurveError, match="tolerance must be a finite number > 0, got 0"):
+        smooth_to_tolerance(c, 0)
+    with pytest.raises(CurveError, match="tolerance must be a finite number > 0, got -1"):
+        smooth_to_tolerance(c, -1)
+    with pytest.raises(CurveError, match="tolerance must be a finite number, got nan"):
+        smooth_to_tolerance(c, float("nan"))
+    with pytest.raises(CurveError, match="keeps the end points"):
+        smooth_to_tolerance(c, tol, "none")
+    with pytest.raises(CurveError, match="cannot be refitted onto a uniform level within the tolerance"):
+        smooth_to_tolerance(nonuniform_curve(2, seed=2), 1e-12, "C1")
+
+
+def test_grid_distance_estimate_is_the_parametric_distance_on_its_grid():
+    c = nonuniform_curve(3, seed=5)
+    other = smooth(c, 2.0, "C0").curve
+    est = GridDistanceEstimate(c, 4)
+    u = np.linspace(*c.domain, est.params.size)
+    assert est.params.size == 8192 and np.array_equal(est.params, u)
+    assert est(other) == np.linalg.norm(other(u) - c(u), axis=1).max()
+    assert est(other) == pytest.approx(estimate_parametric_distance(other, c), rel=1e-3)
+    assert GridDistanceEstimate(c, 10**6).params.size == 400_000

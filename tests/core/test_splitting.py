@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
-from core.smoothing import to_uniform_level
-from core.splitting import insert_knot, join_segments, segment_level, smooth_segment, split_curve
+from sketchwb_core.bspline import BSplineCurve, CurveError, clamped_knots, uniform_knots
+from sketchwb_core.multires import to_uniform_level
+from sketchwb_core.splitting import insert_knot, join_segments, segment_level, smooth_segment, split_curve
 from oracles import cox_de_boor, dense_projection, gauss_nodes
 
 
@@ -213,9 +213,9 @@ def test_level_range_and_the_top_level_keeps_the_refit():
     fine, dev = to_uniform_level(segs[1])
     u = np.linspace(*fine.domain, 501)
     assert np.abs(res.segments[1](u) - fine(u)).max() < 1e-9 and res.refit_deviation == pytest.approx(dev)
-    with pytest.raises(CurveError, match=r"level must be a number in \[0, "):
+    with pytest.raises(CurveError, match=r"level must be a finite number in \[0, "):
         smooth_segment(segs, 1, n + 0.5)
-    with pytest.raises(CurveError, match="level must be a number"):
+    with pytest.raises(CurveError, match=r"level must be a finite number in \[0, "):
         smooth_segment(segs, 1, -1)
 
 
@@ -240,7 +240,7 @@ def test_smooth_segment_refuses_bad_input():
 
 
 def test_segmentation_then_split_then_smooth_end_to_end():
-    from core.segmentation import segment_stroke
+    from sketchwb_core.segmentation import segment_stroke
     from synthetic_curves import curve_c
 
     c = curve_c(noise=0.002, seed=5)

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from core.bspline import CurveError
-from core.splitting import smooth_segment, split_curve
-from core.stroke_session import LEVEL_STEP, SketchSession, StrokeModel, close_points
+from sketchwb_core.bspline import CurveError
+from sketchwb_core.splitting import smooth_segment, split_curve
+from sketchwb_core.stroke_session import LEVEL_STEP, SketchSession, StrokeModel, close_points
 
 
 def corner_stroke(n: int = 240, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -109,7 +109,7 @@ def test_close_points():
 
 
 def test_real_strokes_rectangle_closes_with_four_segments(shared_data):
-    from core.points_io import read_strokes
+    from sketchwb_core.points_io import read_strokes
 
     strokes = [s for s in read_strokes(shared_data / "strokes" / "dollar1-s02-s05.jsonl")
                if s.meta["class"] == "rectangle" and s.meta["subject"] == "s02"][:5]
@@ -263,7 +263,7 @@ def _shoelace(P):
 
 
 def test_pieces_of_a_real_rectangle_join_into_one_closed_profile(shared_data):
-    from core.points_io import read_strokes
+    from sketchwb_core.points_io import read_strokes
 
     rects = [s for s in read_strokes(shared_data / "strokes" / "dollar1-s02-s05.jsonl") if s.meta["class"] == "rectangle"]
     tested = 0

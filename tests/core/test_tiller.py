@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from core.bspline import BSplineCurve, CurveError
-from core.knot_insertion import insert_knot, refine_knots
-from core.tiller import (
+from sketchwb_core.bspline import BSplineCurve, CurveError
+from sketchwb_core.knot_insertion import insert_knot, refine_knots
+from sketchwb_core.tiller import (
     rational_tolerance,
     remove_knot,
     remove_knots_bounded,

@@ -77,7 +77,7 @@ def test_workbench_class_is_the_one_package_xml_names():
 def test_freecadcmd_t_runs_the_registered_tests(tmp_path):
     """Install the addon in a temporary user folder and run ``freecadcmd -t``."""
     env_script = ROOT / "tests" / "gui" / "fc_env.sh"
-    cmd = f'. "{env_script}" "{tmp_path}" && freecadcmd -t freecad_sketchwb.fc_tests.TestAddon'
+    cmd = f'. "{env_script}" "{tmp_path}" && freecadcmd -t freecad_sketchwb.fctests.TestAddon'
     env = {k: v for k, v in os.environ.items() if not k.startswith(("XDG_", "FREECAD_"))}
     env["SKETCHWB_ROOT"] = str(ROOT)
     proc = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300, env=env)

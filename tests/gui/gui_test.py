@@ -182,7 +182,7 @@ class GuiTest:
         self.check("SketchwbWorkbench" in Gui.listWorkbenches(), "workbench registered by InitGui.py")
         wb = Gui.getWorkbench("SketchwbWorkbench")
         self.check(os.path.isfile(wb.Icon), f"workbench icon {wb.Icon}")
-        for name in ("core", "core.smoothing", "freecad_sketchwb.gui.commands", "freecad_sketchwb.part_bridge", "scipy"):
+        for name in ("sketchwb_core", "sketchwb_core.smoothing", "freecad_sketchwb.gui.commands", "freecad_sketchwb.fcbridge.curves", "scipy"):
             self.check(name not in STARTUP_MODULES, f"start-up did not import {name}")
         self.say(f"numpy loaded at start-up (by FreeCAD or another module): {'numpy' in STARTUP_MODULES}")
 
@@ -193,21 +193,23 @@ class GuiTest:
         cmds = Gui.listCommands()
         from freecad_sketchwb.gui import commands as wb_commands
 
-        for n in wb_commands.TOOLBAR_ORDER:
+        for n in wb_commands.COMMAND_NAMES:
             self.check(n in cmds, f"command {n} registered")
         bars = [b for b in self.mw.findChildren(QtGui.QToolBar) if b.windowTitle() == "Sketchwb" or b.objectName() == "Sketchwb"]
         texts = [a.text() for b in bars for a in b.actions()]
         self.check(bars and all(t in texts for t in ("Fit", "Smooth", "Info")), f"toolbar Sketchwb with {texts}")
+        menus = [c.MENU for c in wb_commands.COMMANDS]
+        self.check([t for t in texts if t in menus] == menus, f"the toolbar shows every command in order: {texts}")
         menus = [a.text().replace("&", "") for a in self.mw.menuBar().actions()]
         self.check("Sketchwb" in menus, f"menu Sketchwb in {menus}")
-        self.check("core.smoothing" not in sys.modules, "activation imported no numerics (core.smoothing)")
+        self.check("sketchwb_core.smoothing" not in sys.modules, "activation imported no numerics (sketchwb_core.smoothing)")
 
     def step_scene(self):
         import numpy as np
         import Part
 
-        from core.bspline import BSplineCurve, uniform_knots
-        from freecad_sketchwb import part_bridge as pb
+        from sketchwb_core.bspline import BSplineCurve, uniform_knots
+        from freecad_sketchwb.fcbridge import curves as pb
 
         V = App.Vector
         self.doc = doc = App.newDocument("GuiTest")
@@ -217,7 +219,7 @@ class GuiTest:
         P = np.c_[40 * u, 8 * np.sin(2 * math.pi * u) + 4 * u] + 0.6 * rng.standard_normal((m, 2))
         self.stroke_curve = BSplineCurve(3, uniform_knots(2**6), P)
         self.stroke = doc.addObject("Part::Feature", "Stroke")
-        self.stroke.Shape = pb.to_part_edge(self.stroke_curve)
+        self.stroke.Shape = pb.to_edge(self.stroke_curve)
         t = np.linspace(0, 1, 60)
         Q = np.c_[40 * t, -14 + 5 * np.cos(3 * t) + 0.4 * rng.standard_normal(60), 0 * t]
         self.poly = doc.addObject("Part::Feature", "Polyline")
@@ -227,7 +229,7 @@ class GuiTest:
         self.sketch = doc.addObject("Sketcher::SketchObject", "Sketch")
         self.sketch.Placement = App.Placement(V(0, 22, 0), App.Rotation())
         sk_curve = BSplineCurve(3, uniform_knots(8), np.c_[np.linspace(0, 40, 11), 3 * rng.standard_normal(11)])
-        self.sketch.addGeometry(pb.to_part_curve(sk_curve), False)
+        self.sketch.addGeometry(pb.to_geometry(sk_curve), False)
         import Draft
 
         self.draft = Draft.make_bspline([V(0, -26, 0), V(10, -22, 0), V(20, -28, 0), V(30, -21, 0), V(40, -25, 0)])
@@ -332,8 +334,8 @@ class GuiTest:
     def step_smooth_ok(self):
         import numpy as np
 
-        from core.smoothing import smooth
-        from freecad_sketchwb import part_bridge as pb
+        from sketchwb_core.smoothing import smooth
+        from freecad_sketchwb.fcbridge import curves as pb
 
         doc = self.doc
         before = self.doc_state(doc)
@@ -351,7 +353,7 @@ class GuiTest:
                    f"Smooth Level/Continuity/Poles = {(sm.Level, sm.Continuity, sm.PoleCount)}")
         want = smooth(self.stroke_curve, 3.5, "C1").curve
         got = pb.convert_edge(sm.Shape.Edge1).curve
-        self.check(np.array_equal(got.poles, want.poles), "Smooth geometry is core.smoothing.smooth(stroke, 3.5, C1)")
+        self.check(np.array_equal(got.poles, want.poles), "Smooth geometry is sketchwb_core.smoothing.smooth(stroke, 3.5, C1)")
         after = self.doc_state(doc)
         self.check(after[2] == before[2] + 1 and after[1][0] == "Smooth", f"one undo step 'Smooth' ({after[1][:3]})")
         self.check([tuple(p) for p in self.stroke.Shape.Edge1.Curve.getPoles()] == src_poles, "source edge untouched")
@@ -424,8 +426,8 @@ class GuiTest:
     def step_timing(self):
         import numpy as np
 
-        from core.bspline import BSplineCurve, uniform_knots
-        from freecad_sketchwb import part_bridge as pb
+        from sketchwb_core.bspline import BSplineCurve, uniform_knots
+        from freecad_sketchwb.fcbridge import curves as pb
 
         doc = self.doc
         m = 2**TIMING_LEVEL + 3
@@ -433,7 +435,7 @@ class GuiTest:
         u = np.linspace(0, 1, m)
         P = np.c_[40 * u, -45 + 6 * np.sin(6 * math.pi * u)] + 0.3 * rng.standard_normal((m, 2))
         big = doc.addObject("Part::Feature", "Big")
-        big.Shape = pb.to_part_edge(BSplineCurve(3, uniform_knots(2**TIMING_LEVEL), P))
+        big.Shape = pb.to_edge(BSplineCurve(3, uniform_knots(2**TIMING_LEVEL), P))
         doc.recompute()
         Gui.SendMsgToActiveView("ViewFit")
         before = self.doc_state(doc)
@@ -498,7 +500,7 @@ class GuiTest:
     def step_save_reopen(self):
         import numpy as np
 
-        from freecad_sketchwb import part_bridge as pb
+        from freecad_sketchwb.fcbridge import curves as pb
 
         doc = self.doc
         before = {o.Name: pb.convert_edge(o.Shape.Edge1).curve for o in doc.Objects

@@ -34,7 +34,7 @@ def gl_widget():
 
 
 def _stroke(cls, subject="s02", rep=1):
-    from core.points_io import read_strokes
+    from sketchwb_core.points_io import read_strokes
 
     for s in read_strokes(STROKES):
         if s.meta["class"] == cls and s.meta["subject"] == subject and s.meta["rep"] >= rep:
@@ -293,7 +293,7 @@ def step_sketch_edit_keys_undo_c1(t):
 def step_sketch_scap_several_strokes_escape(t):
     import numpy as np
 
-    from core.sketch_io import read_scap
+    from sketchwb_core.sketch_io import read_scap
 
     doc = new_doc(t, "SketchScap")
     sk_data = read_scap(os.path.join(SKETCHES, "handdrawn_SA_cluster.scap"))

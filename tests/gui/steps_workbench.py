@@ -35,7 +35,7 @@ def _poles(obj):
 def _zigzag():
     import numpy as np
 
-    from core.bspline import BSplineCurve, uniform_knots
+    from sketchwb_core.bspline import BSplineCurve, uniform_knots
 
     rng = np.random.default_rng(3)
     m = 2**6 + 3
@@ -88,7 +88,7 @@ def _zoom(t, steps):
 
 
 def step_wb_scene(t):
-    from freecad_sketchwb import part_bridge as pb
+    from freecad_sketchwb.fcbridge import curves as pb
 
     if Gui.Control.activeDialog():  # a dialog an earlier step left open would block the commands
         t.say("closing a task dialog left open before these steps")
@@ -99,7 +99,7 @@ def step_wb_scene(t):
     CTX["doc"] = doc
     CTX["curve"] = _zigzag()
     stroke = doc.addObject("Part::Feature", "Zigzag")
-    stroke.Shape = pb.to_part_edge(CTX["curve"])
+    stroke.Shape = pb.to_edge(CTX["curve"])
     box = doc.addObject("Part::Box", "Box")
     box.Placement.Base = App.Vector(30, -10, 0)
     box.Length = box.Width = box.Height = 5
@@ -147,7 +147,7 @@ def _segment_widgets(t):
 
 
 def step_wb_segment_live(t):
-    from core.segmentation import segment
+    from sketchwb_core.segmentation import segment
 
     doc, stroke = CTX["doc"], CTX["stroke"]
     before = t.doc_state(doc)
@@ -624,7 +624,7 @@ def step_wb_old_document(t):
     import shutil
     import tempfile
 
-    from freecad_sketchwb.fc_tests import ADDON_ROOT
+    from freecad_sketchwb.fctests.common import ADDON_ROOT
 
     src = os.path.join(ADDON_ROOT, "tests", "freecad", "data", "workbench_saved_before_vp_change.FCStd")
     path = os.path.join(tempfile.mkdtemp(prefix="sketchwb-old-"), "old.FCStd")

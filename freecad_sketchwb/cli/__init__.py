@@ -1,0 +1,37 @@
+"""The ``sketchwb`` command line (the console script ``freecad_sketchwb.cli:main``).
+
+Commands::
+
+    sketchwb demo [-o DIR]
+    sketchwb fit POINTS [--level J] [--filter [STRENGTH]] -o CURVE.json [--json]
+    sketchwb smooth CURVE.json --level L [--continuity none|C0|C1|C2] -o OUT.json [--json]
+    sketchwb segment CURVE_OR_POINTS [--method multiscale|thesis] [--threshold T] [--json] [--plot FILE.png]
+    sketchwb optimal-knots (--function F | --curve X Y | --bspline CURVE.json) --knots N ...
+    sketchwb remove-knots CURVE.json (--count N | --tol T) ... -o OUT.json [--json]
+    sketchwb batch IN --operation smooth|remove-knots [--tol T | --rel-tol R] ... -o OUT
+
+Errors in the input are reported in one line (``sketchwb: error: ...``) with
+exit status 2; no output file is written then.
+
+Modules
+-------
+main            :func:`main` and :func:`build_parser`; :data:`~.main.COMMANDS` lists the sub-commands
+common          argument types (:func:`~.common.number_arg`, :func:`~.common.count_arg`),
+                the ``--json`` report and the error line
+demo            ``sketchwb demo``, and :func:`~.demo.run_demo`, the demo itself
+fit             ``sketchwb fit``
+smooth          ``sketchwb smooth``
+segment         ``sketchwb segment`` and its plot
+optimal_knots   ``sketchwb optimal-knots`` and its plots
+remove_knots    ``sketchwb remove-knots``
+batch           ``sketchwb batch`` and :func:`~.batch.process_file`, its headless form
+
+Each sub-command module defines ``register(subparsers)``.  The package's
+``main`` is the function (``from freecad_sketchwb.cli import main``); the
+module of that name is reached as ``from freecad_sketchwb.cli.main import ...``.
+``python -m freecad_sketchwb.cli`` runs the command line too.
+"""
+
+from .main import build_parser, main
+
+__all__ = ["main", "build_parser"]

@@ -1,0 +1,70 @@
+"""``sketchwb remove-knots``: knot removal on a curve file (thesis 2.6).
+
+::
+
+    sketchwb remove-knots CURVE.json (--count N | --tol T) [--method auto|standard|optimal|lsq]
+                          [--continuity C0|C1] -o OUT.json [--json]
+
+``--count N`` removes ``N`` knot copies (one pole each), the best one at every
+step; ``--tol T`` removes as many as keep the two-sided distance between the
+input and the output at most ``T``.  ``--json`` prints
+``{"poles_before", "poles_after", "max_deviation", "method", ...}``, where
+``max_deviation`` is the measured two-sided distance between the curves and
+``method`` says how the output was made (``standard``, ``lsq``, ``optimal``,
+``+moved`` when knots were moved).  The curve may have any knot range and any
+(non-uniform, multiple) knots; rational curves take the standard method only.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from .common import count_arg, number_arg, positive_number, report
+
+__all__ = ["register"]
+
+
+def _run(args: argparse.Namespace) -> int:
+    from sketchwb_core.knot_removal import remove_knots
+    from sketchwb_core.points_io import read_curve, write_curve
+
+    curve = read_curve(args.curve)
+    if args.tol is not None:
+        positive_number(args.tol, "--tol", "distance")
+    res = remove_knots(curve, count=args.count, tol=args.tol, method=args.method, continuity=args.continuity)
+    write_curve(res.curve, args.output)
+    summary = res.summary()
+    summary["output"] = str(args.output)
+    report(
+        args,
+        summary,
+        f"removed {res.poles_before - res.poles_after} knots ({res.poles_before} -> {res.poles_after} poles) "
+        f"by {res.method}; max deviation {res.max_deviation:.4g}; written to {args.output}",
+    )
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``remove-knots`` sub-command."""
+    p = subparsers.add_parser(
+        "remove-knots",
+        help="remove knots from a B-spline curve: a number of them, or down to a distance tolerance",
+        description="Remove knots from a B-spline curve (thesis 2.6): --count N knot copies, or as many as "
+        "keep the two-sided distance between input and output within --tol.",
+    )
+    p.add_argument("curve", type=Path, help="curve JSON")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--count", type=count_arg("--count"), help="number of knots (poles) to remove")
+    g.add_argument("--tol", type=number_arg("--tol"), help="distance tolerance between the input and the output")
+    p.add_argument(
+        "--method",
+        default="auto",
+        help="auto (default: best of every available step), standard (Tiller), optimal (thesis 2.6), "
+        "or lsq (least-squares refit)",
+    )
+    p.add_argument("--continuity", default="C0", help="C0 (end points kept, default) or C1 (also end tangents)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="curve JSON to write")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=_run)

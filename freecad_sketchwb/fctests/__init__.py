@@ -1,0 +1,85 @@
+"""The FreeCAD-side tests of sketchwb, registered in ``Init.py``.
+
+Run inside FreeCAD with the addon installed (a ``Mod/sketchwb`` link to the
+repository, as ``tests/gui/fc_env.sh`` makes one)::
+
+    freecadcmd -t freecad_sketchwb.fctests
+
+or through pytest inside freecadcmd (``scripts/test.sh``, with
+``tests/freecad_pytest.py``): ``tests/freecad/test_registered.py`` binds every class of ``__all__``.
+This module is the registry (as FreeCAD's Draft keeps ``TestDraft.py`` over
+``drafttests/``): every test class is imported here by name, so adding a test
+module means adding it below.
+
+Modules
+-------
+common                test curves, oracles (OCC's evaluation, ``distToShape``), a document per test
+test_features         the Part bridge, the sources, Fit, Smooth and Info, the addon face
+test_sketch           Sketcher output, Part Design, curvature combs of edges
+test_workbench        Segment, Smooth segment, Remove knots, Info on results, the knot-removal cache
+test_saved_documents  documents saved by earlier versions (``tests/freecad/data``) open and recompute
+
+Oracles are independent of the code under test: OpenCASCADE's own evaluation
+(``Part.BSplineCurve.value``, ``distToShape``) against the core's scipy
+evaluation, exact identities, and geometry known in closed form.
+"""
+
+import sys
+
+#: Modules loaded when FreeCAD had started (this package is imported after
+#: start-up by ``freecadcmd -t``): the addon must not have pulled in its numerics there.
+STARTUP_MODULES = frozenset(sys.modules)
+
+from .test_features import (  # noqa: E402
+    TestAddon,
+    TestFitFeature,
+    TestInfo,
+    TestPartBridge,
+    TestSmoothFeature,
+    TestSmoothSession,
+    TestSources,
+)
+from .test_sketch import (  # noqa: E402
+    TestCurvatureCombEdges,
+    TestPartDesign,
+    TestSketcherOutput,
+)
+from .test_workbench import (  # noqa: E402
+    TestGuiCommands,
+    TestGuiPackageDoc,
+    TestInfoOnResults,
+    TestNewFeatureViewProvider,
+    TestRemovalCache,
+    TestRemoveKnotsFeature,
+    TestSegmentFeature,
+    TestSegmentUserPoints,
+    TestSmoothSegmentFeature,
+)
+from .test_saved_documents import (  # noqa: E402
+    TestSavedBeforeViewProviderChange,
+    TestSavedV010AllFeatures,
+)
+
+__all__ = [
+    "TestAddon",
+    "TestCurvatureCombEdges",
+    "TestFitFeature",
+    "TestGuiCommands",
+    "TestGuiPackageDoc",
+    "TestInfo",
+    "TestInfoOnResults",
+    "TestNewFeatureViewProvider",
+    "TestPartBridge",
+    "TestPartDesign",
+    "TestRemovalCache",
+    "TestRemoveKnotsFeature",
+    "TestSavedBeforeViewProviderChange",
+    "TestSavedV010AllFeatures",
+    "TestSegmentFeature",
+    "TestSegmentUserPoints",
+    "TestSketcherOutput",
+    "TestSmoothFeature",
+    "TestSmoothSegmentFeature",
+    "TestSmoothSession",
+    "TestSources",
+]
