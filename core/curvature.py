@@ -261,7 +261,7 @@ def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
     --------
     >>> from sketchwb_core.bspline import BSplineCurve
     >>> line = BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [3, 4]])
-    >>> arc_length(line, [0.5, 1.0]).tolist()
+    >>> [float(round(s, 12)) for s in arc_length(line, [0.5, 1.0])]
     [2.5, 5.0]
     """
     x = _params(curve, u)

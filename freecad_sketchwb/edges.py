@@ -69,6 +69,7 @@ __all__ = [
     "remove_knots_edge",
 ]
 
+
 def _occ() -> Any:
     try:
         from . import occ
