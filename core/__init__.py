@@ -17,6 +17,7 @@ distance_certified  certified upper bounds and refined values of that distance
 expr, real_function, l1_error, l1_linear, optimal_knots  safe formulas; L1-best linear splines with optimal knots (thesis 2.2-2.5)
 points_io   reading points, strokes and curves
 checks      checked numbers (levels, tolerances, thresholds) with one wording of their errors
+budget      time budgets and progress reports of long computations (best result so far when time runs out)
 atomic_write safe output files: refused special files, unique temp file, fsync, atomic rename
 """
 

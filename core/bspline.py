@@ -10,6 +10,14 @@ The JSON form, read and written by the command line::
     {"degree": 3, "knots": [full knot vector], "poles": [[x, y], ...]}
 
 with an optional ``"weights"`` list for rational curves.
+
+Magnitudes
+----------
+Coordinates anywhere in the floating-point range are accepted.  Operations
+that square distances first divide by :func:`magnitude_scale` (a power of two,
+so the division is exact and a result at ``2**k`` times the size is exactly
+``2**k`` times the result), and measure sizes with :func:`bounding_diagonal`
+and :func:`row_norms`, which do not overflow for coordinates near ``1e308``.
 """
 
 from __future__ import annotations
@@ -22,7 +30,38 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.interpolate import BSpline
 
-__all__ = ["BSplineCurve", "CurveError", "uniform_knots", "clamped_knots"]
+__all__ = [
+    "BSplineCurve",
+    "CurveError",
+    "uniform_knots",
+    "clamped_knots",
+    "magnitude_scale",
+    "extreme_scale",
+    "row_norms",
+    "bounding_diagonal",
+    "require_finite",
+    "scale_back",
+    "POINT_REL_TOL",
+    "KNOT_LIMIT",
+    "homogeneous_scale",
+]
+
+#: A curve whose poles all lie within this fraction of their magnitude of each
+#: other is a single point (:meth:`BSplineCurve.is_point`): closer than that,
+#: their differences are rounding.
+POINT_REL_TOL = 1e-12
+#: The smallest normal float: knot spans below it cannot be divided by.
+_TINY = float(np.finfo(float).tiny)
+#: The largest knot magnitude a curve may have, and one over the shortest
+#: parameter range.  Integrals over the parameter (refits, L1 errors, certified
+#: distances) multiply spans by coordinates and their squares, derivatives divide
+#: by the spans; with knots near 1e300 or a range of 1e-300 those overflow.  No
+#: CAD system uses such parameters: a curve with them is refused up front
+#: (reparametrise it first, :meth:`BSplineCurve.reparametrized`), not failed half-way.
+KNOT_LIMIT = 1e30
+#: Poles times weights (the homogeneous form) must stay below ``2**_HOMOGENEOUS_EXP``
+#: with weights scaled into ``2**±_HOMOGENEOUS_EXP`` (:func:`_weight_scale`).
+_HOMOGENEOUS_EXP = 1000
 
 
 class CurveError(ValueError):
@@ -44,6 +83,97 @@ def clamped_knots(breaks: Sequence[float], degree: int = 3) -> np.ndarray:
     """Full clamped knot vector from strictly increasing break points."""
     br = np.asarray(breaks, dtype=float)
     return np.concatenate([np.full(degree, br[0]), br, np.full(degree, br[-1])])
+
+
+def magnitude_scale(values: Any) -> float:
+    """A power of two ``s`` with ``max |values| / s`` in ``[1, 2)`` (1.0 for zeros or no values;
+    ``2**-1022`` for subnormal ones, so that ``1 / s`` stays finite).
+
+    Dividing by ``s`` is exact (it only changes exponents), so a computation
+    done on ``values / s`` and multiplied back by ``s`` gives the same numbers
+    as one on ``values``, without overflow when they are squared.  Non-finite
+    entries are ignored.
+
+    Examples
+    --------
+    >>> magnitude_scale([3.0, -5.0]), magnitude_scale([0.0]), magnitude_scale([1e300]) == 2.0**996
+    (4.0, 1.0, True)
+    """
+    a = np.abs(np.asarray(values, dtype=float))
+    a = a[np.isfinite(a)]
+    m = float(a.max()) if a.size else 0.0
+    if m == 0.0:
+        return 1.0
+    # at least 2**-1022: below it (subnormal values) 1 / s would overflow
+    return math.ldexp(1.0, max(math.frexp(m)[1] - 1, -1022))
+
+
+#: :func:`extreme_scale`: magnitudes within ``2**±200`` are worked on as they are.
+EXTREME_MAGNITUDE = 2.0**200
+
+
+def extreme_scale(*curves: "BSplineCurve") -> float:
+    """:func:`magnitude_scale` of the curves' poles when it lies beyond ``2**±200``, else 1.
+
+    For computations that square distances (``1e300**2`` overflows,
+    ``1e-300**2`` underflows): dividing the curves by this power of two is
+    exact, and lengths computed on the quotients times it are those of the
+    curves; ordinary curves (the factor 1) are not touched at all.
+    """
+    s = magnitude_scale(np.concatenate([np.ravel(c.poles) for c in curves]))
+    return s if not 1.0 / EXTREME_MAGNITUDE <= s <= EXTREME_MAGNITUDE else 1.0
+
+
+def row_norms(vectors: Any) -> np.ndarray:
+    """Euclidean norms of the rows of ``vectors`` (shape ``(n, d)``), without overflow.
+
+    Examples
+    --------
+    >>> (row_norms([[3.0, 4.0], [0.0, 0.0]]) * 2.0**900).tolist() == row_norms([[3 * 2.0**900, 4 * 2.0**900], [0, 0]]).tolist()
+    True
+    """
+    v = np.asarray(vectors, dtype=float)
+    if v.size == 0:
+        return np.zeros(v.shape[:-1])
+    s = magnitude_scale(v)
+    return np.linalg.norm(v / s, axis=-1) * s
+
+
+def bounding_diagonal(points: Any) -> float:
+    """Diagonal of the axis-aligned bounding box of ``points`` (shape ``(n, d)``), without overflow.
+
+    ``inf`` only when the diagonal itself exceeds the floating-point range.
+    """
+    P = np.asarray(points, dtype=float)
+    if P.size == 0:
+        return 0.0
+    s = magnitude_scale(P)
+    Q = P / s
+    return float(np.linalg.norm(Q.max(axis=0) - Q.min(axis=0))) * s
+
+
+def scale_back(values: Any, scale: float, what: str) -> np.ndarray:
+    """``values * scale`` for a result computed on data divided by ``scale``;
+    a :class:`CurveError` (not a numpy overflow warning) when it leaves the
+    floating-point range."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.asarray(values, dtype=float) * float(scale)
+    return require_finite(out, what)
+
+
+def require_finite(values: Any, what: str) -> np.ndarray:
+    """``values`` as an array, or a :class:`CurveError` when any is NaN or infinite.
+
+    The last check of a computation: an overflow inside numpy is only a
+    warning, and its result must not be passed on as a number.
+    """
+    a = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise CurveError(
+            f"{what} is not finite (the computation overflowed: coordinates near the "
+            f"floating-point limit, about 1e308, cannot be processed)"
+        )
+    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,7 +206,7 @@ class BSplineCurve:
     def __init__(self, degree: int, knots: Any, poles: Any, weights: Any = None):
         try:
             p = int(degree)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise CurveError(f"degree must be an integer, got {degree!r}") from None
         if p != degree or p < 1:
             raise CurveError(f"degree must be an integer >= 1, got {degree!r}")
@@ -102,6 +232,22 @@ class BSplineCurve:
             )
         if t[-1] <= t[0]:
             raise CurveError(f"the parameter range is empty: [{t[0]}, {t[-1]}]")
+        if max(abs(float(t[0])), abs(float(t[-1]))) > KNOT_LIMIT:
+            raise CurveError(
+                f"knots must lie within +-{KNOT_LIMIT:g}, got the parameter range [{t[0]:g}, {t[-1]:g}] "
+                f"(integrals over such a range overflow): reparametrise the curve, e.g. to [0, 1]"
+            )
+        spans = np.diff(t)
+        if np.any((spans > 0) & (spans < _TINY)):
+            raise CurveError(
+                f"knot spans must be 0 or at least {_TINY:.3g} (the smallest normal float); a curve "
+                f"cannot be evaluated on a span of {spans[(spans > 0) & (spans < _TINY)].min():.3g}"
+            )
+        if t[-1] - t[0] < 1.0 / KNOT_LIMIT:
+            raise CurveError(
+                f"the parameter range [{t[0]:g}, {t[-1]:g}] is shorter than {1.0 / KNOT_LIMIT:g} (derivatives "
+                f"over such a range overflow): reparametrise the curve, e.g. to [0, 1]"
+            )
         mult = _max_interior_multiplicity(t, p)
         if mult > p:
             raise CurveError(f"an interior knot has multiplicity {mult} > degree {p}")
@@ -112,6 +258,7 @@ class BSplineCurve:
                 raise CurveError(f"weights must have one value per pole ({n}), got shape {w.shape}")
             if np.any(w <= 0):
                 raise CurveError("weights must be positive")
+            _check_homogeneous_range(w, c)
         object.__setattr__(self, "degree", p)
         object.__setattr__(self, "knots", _frozen(t))
         object.__setattr__(self, "poles", _frozen(c))
@@ -149,6 +296,16 @@ class BSplineCurve:
         """True when the weights are given and not all equal."""
         return self.weights is not None and bool(np.ptp(self.weights) > 0)
 
+    @property
+    def extent(self) -> float:
+        """Diagonal of the poles' bounding box (the curve lies in their convex hull)."""
+        return bounding_diagonal(self.poles)
+
+    def is_point(self, rel_tol: float = POINT_REL_TOL) -> bool:
+        """True when every pole lies within ``rel_tol`` of the poles' magnitude of
+        the others: the whole curve is one point (up to rounding)."""
+        return bool(self.extent <= rel_tol * magnitude_scale(self.poles))
+
     def unique_knots(self) -> tuple[np.ndarray, np.ndarray]:
         """Distinct knot values and their multiplicities (the OCC / FreeCAD form)."""
         vals, mults = np.unique(self.knots, return_counts=True)
@@ -174,7 +331,7 @@ class BSplineCurve:
         if spl is None:
             c = np.array(self.poles)
             if homogeneous:
-                w = self.weights[:, None]
+                w = self.weights[:, None] / _weight_scale(self.weights, c)
                 c = np.hstack([c * w, w])
             spl = BSpline.construct_fast(np.array(self.knots), c, self.degree, extrapolate=False)
             object.__setattr__(self, key, spl)
@@ -216,6 +373,10 @@ class BSplineCurve:
         t[-self.degree - 1 :] = b
         return BSplineCurve.construct_fast(self.degree, t, self.poles, self.weights)
 
+    def scaled(self, factor: float) -> "BSplineCurve":
+        """The curve with its poles multiplied by ``factor`` (about the origin; weights kept)."""
+        return BSplineCurve.construct_fast(self.degree, self.knots, self.poles * float(factor), self.weights)
+
     def with_poles(self, poles: Any) -> "BSplineCurve":
         """A curve on the same knots with other poles."""
         return BSplineCurve(self.degree, self.knots, poles, self.weights)
@@ -255,7 +416,7 @@ class BSplineCurve:
 def _as_float_array(x: Any, name: str) -> np.ndarray:
     try:
         a = np.array(x, dtype=float)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise CurveError(f"{name} must be numbers: {err}") from None
     if not np.all(np.isfinite(a)):
         raise CurveError(f"{name} contain NaN or infinite values")
@@ -274,6 +435,46 @@ def _max_interior_multiplicity(t: np.ndarray, p: int) -> int:
         return 0
     _, counts = np.unique(inner, return_counts=True)
     return int(counts.max())
+
+
+def _weight_scale(w: np.ndarray, poles: np.ndarray) -> float:
+    """A power of two to divide the weights by: the same curve, exactly, with the
+    weights centred on 1 (in exponent) and poles times weights finite.
+
+    1.0 for weights near 1, so ordinary curves evaluate as they always did."""
+    lo, hi = math.log2(float(w.min())), math.log2(float(w.max()))
+    k = round((lo + hi) / 2)
+    top = float(np.abs(poles).max()) if poles.size else 0.0
+    if top > 0.0:
+        k = max(k, math.ceil(math.log2(top) + hi - 1000))  # poles * weights below 2**1000
+    return math.ldexp(1.0, min(k, math.floor(lo) + 1000))  # and no weight below 2**-1000
+
+
+def _check_homogeneous_range(w: np.ndarray, poles: np.ndarray) -> None:
+    """Refuse weights whose spread, times the poles' magnitude, leaves no exponent
+    range for the homogeneous form ``(w P, w)`` (it would overflow or underflow
+    whatever common factor the weights are given)."""
+    top = float(np.abs(poles).max()) if poles.size else 0.0
+    spread = math.log2(float(w.max())) - math.log2(float(w.min()))
+    if top > 0.0 and math.log2(top) + spread > 2 * _HOMOGENEOUS_EXP - 8:
+        raise CurveError(
+            f"the weights span a factor 2**{spread:.0f} and the poles reach {top:.3g}: the rational "
+            f"curve cannot be evaluated in floating point (weights ratio times pole size must stay "
+            f"below about 2**{2 * _HOMOGENEOUS_EXP - 8})"
+        )
+
+
+def homogeneous_scale(weights: np.ndarray, poles: np.ndarray) -> float:
+    """A power of two to divide ``weights`` by before forming ``(w P, w)``: 1.0 unless the
+    products or the weights would leave the floating-point range (then
+    :func:`_weight_scale`).  Dividing all weights by one factor leaves a rational
+    curve unchanged; ordinary curves keep their weights bit for bit."""
+    w = np.asarray(weights, dtype=float)
+    top = float(np.abs(poles).max()) if np.size(poles) else 0.0
+    lo, hi = float(w.min()), float(w.max())
+    if 2.0**-400 <= lo and hi <= 2.0**400 and top * hi < 2.0**900:
+        return 1.0
+    return _weight_scale(w, np.asarray(poles, dtype=float))
 
 
 def _rational_derivatives(hom: BSpline, u: np.ndarray, nu: int) -> np.ndarray:

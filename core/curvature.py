@@ -20,6 +20,10 @@ inflections (teeth change side) and curvature jumps at joins.  The thesis judges
 its sketched curves by eye (figures 5.2-5.14); the comb makes that judgement
 repeatable.
 
+Any magnitude: the curve is divided by a power of two before its derivatives
+are squared (exact: the curvature of :math:`r / s` is :math:`s\\kappa`), so curves
+near ``1e300`` have their true (tiny) curvature, not an overflow.
+
 References
 ----------
 L. Chieppa, thesis (2009), ch. 5; M. P. do Carmo, *Differential Geometry of
@@ -33,7 +37,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .bspline import BSplineCurve, CurveError
+from .bspline import BSplineCurve, CurveError, bounding_diagonal, magnitude_scale, row_norms, scale_back
 from .checks import real_number, whole_number
 
 __all__ = [
@@ -48,6 +52,8 @@ __all__ = [
     "AUTO_PERCENTILE",
     "extent",
     "MAX_TEETH",
+    "MAX_SAMPLES",
+    "MAX_ORDER",
 ]
 
 #: :func:`auto_scale` makes the longest teeth this fraction of the selection's bounding-box diagonal.
@@ -60,6 +66,10 @@ MAX_TEETH = 100_000
 NEWTON_STEPS = 2
 #: Below this speed (relative to the curve's extent per unit parameter) the curve is singular.
 SPEED_REL_TOL = 1e-12
+#: The most samples of the arc-length table (``dense``) and of :func:`extent` / :func:`auto_scale`.
+MAX_SAMPLES = 1_000_000
+#: The most Gauss-Legendre nodes an interval of :func:`arc_length` takes.
+MAX_ORDER = 64
 
 
 def _check_curve(curve: BSplineCurve) -> None:
@@ -85,8 +95,13 @@ def _params(curve: BSplineCurve, u) -> np.ndarray:
 
 
 def _extent(curve: BSplineCurve) -> float:
-    P = curve.poles
-    return float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+    return bounding_diagonal(curve.poles)
+
+
+def _unit(curve: BSplineCurve) -> tuple[BSplineCurve, float]:
+    """``(curve / s, s)`` with ``s`` a power of two (exact)."""
+    s = magnitude_scale(curve.poles)
+    return curve.scaled(1.0 / s), s
 
 
 def _derivatives(curve: BSplineCurve, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -143,10 +158,11 @@ def curvature_vector(curve: BSplineCurve, u) -> np.ndarray:
     """
     _check_curve(curve)
     x = _params(curve, u)
-    d1, d2 = _derivatives(curve, x)
+    unit, scale = _unit(curve)
+    d1, d2 = _derivatives(unit, x)
     s2 = np.einsum("ij,ij->i", d1, d1)
     dot = np.einsum("ij,ij->i", d1, d2)
-    return (d2 * s2[:, None] - d1 * dot[:, None]) / (s2**2)[:, None]
+    return (d2 * s2[:, None] - d1 * dot[:, None]) / (s2**2)[:, None] / scale
 
 
 def curvature(curve: BSplineCurve, u) -> np.ndarray:
@@ -179,7 +195,7 @@ def curvature(curve: BSplineCurve, u) -> np.ndarray:
     >>> curvature(parabola, [0.5]).tolist()                                      # at the vertex
     [2.0]
     """
-    return np.linalg.norm(curvature_vector(curve, u), axis=1)
+    return row_norms(curvature_vector(curve, u))
 
 
 def signed_curvature(curve: BSplineCurve, u) -> np.ndarray:
@@ -223,9 +239,10 @@ def signed_curvature(curve: BSplineCurve, u) -> np.ndarray:
         if np.ptp(z) > 1e-12 * max(_extent(curve), 1e-300):
             raise CurveError("signed curvature needs a plane curve (in the XY plane); use curvature()")
     x = _params(curve, u)
-    d1, d2 = _derivatives(curve, x)
+    unit, scale = _unit(curve)
+    d1, d2 = _derivatives(unit, x)
     cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    return cross / np.linalg.norm(d1[:, :2], axis=1) ** 3
+    return cross / np.linalg.norm(d1[:, :2], axis=1) ** 3 / scale
 
 
 def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
@@ -237,7 +254,7 @@ def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
     u : array_like
         Increasing parameters in the curve's range.
     order : int
-        Gauss-Legendre nodes per interval.
+        Gauss-Legendre nodes per interval, 1 .. :data:`MAX_ORDER`.
 
     Returns
     -------
@@ -247,7 +264,8 @@ def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
     Raises
     ------
     CurveError
-        For parameters that are not finite, outside the range or decreasing.
+        For parameters that are not finite, outside the range or decreasing,
+        and an order out of range.
 
     Notes
     -----
@@ -264,6 +282,7 @@ def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
     >>> [float(round(s, 12)) for s in arc_length(line, [0.5, 1.0])]
     [2.5, 5.0]
     """
+    order = whole_number(order, "the quadrature order", 1, MAX_ORDER)
     x = _params(curve, u)
     if x.size and np.any(np.diff(x) < 0):
         raise CurveError("arc_length takes increasing parameters")
@@ -276,10 +295,11 @@ def arc_length(curve: BSplineCurve, u, order: int = 8) -> np.ndarray:
     weights = ((hi - lo) / 2 * w).ravel()
     if nodes.size == 0:
         return np.zeros(x.size)
-    speed = np.linalg.norm(np.asarray(curve(nodes, 1), dtype=float), axis=1)
+    unit, scale = _unit(curve)  # lengths of the unit curve, scaled at the end (no speed overflows)
+    speed = np.linalg.norm(np.asarray(unit(nodes, 1), dtype=float), axis=1)
     pieces = (speed * weights).reshape(-1, order).sum(axis=1)
     cum = np.r_[0.0, np.cumsum(pieces)]
-    return cum[np.searchsorted(br, x)]
+    return scale_back(cum[np.searchsorted(br, x)], scale, "the arc length")
 
 
 @dataclass(frozen=True, eq=False)
@@ -318,7 +338,7 @@ def _arc_params(curve: BSplineCurve, n: int, dense: int) -> tuple[np.ndarray, np
     target = np.linspace(0.0, s[-1], n)
     u = np.interp(target, s, grid)
     for _ in range(NEWTON_STEPS):  # ds/du = |r'(u)|
-        speed = np.linalg.norm(np.asarray(curve(u, 1), dtype=float), axis=1)
+        speed = row_norms(np.asarray(curve(u, 1), dtype=float))
         step = np.divide(arc_length(curve, u) - target, speed, out=np.zeros_like(u), where=speed > 0)
         u = np.maximum.accumulate(np.clip(u - step, a, b))
     return u, target
@@ -336,7 +356,7 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
     scale : float
         Tooth length per unit curvature (model units squared); see :func:`auto_scale`.
     dense : int
-        Samples of the arc-length table the teeth are placed by.
+        Samples of the arc-length table the teeth are placed by, 2 .. :data:`MAX_SAMPLES`.
 
     Returns
     -------
@@ -347,8 +367,8 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
     ------
     CurveError
         For a tooth count that is not a whole number in 2 .. :data:`MAX_TEETH`,
-        a scale that is not a finite number, a curve of zero length or with
-        zero speed.
+        a table size out of range, a scale that is not a finite number, a
+        curve of zero length or with zero speed.
 
     Notes
     -----
@@ -370,6 +390,7 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
     _check_curve(curve)
     n = whole_number(n_teeth, "the number of teeth", 2, MAX_TEETH)
     s = real_number(scale, "the comb scale")
+    dense = whole_number(dense, "the arc-length table size", 2, MAX_SAMPLES)
     u, length = _arc_params(curve, n, dense)
     kN = curvature_vector(curve, u)
     base = np.asarray(curve(u), dtype=float)
@@ -377,7 +398,7 @@ def comb(curve: BSplineCurve, n_teeth: int = 200, scale: float = 1.0, dense: int
         params=u,
         base=base,
         tips=base - s * kN,
-        curvature=np.linalg.norm(kN, axis=1),
+        curvature=row_norms(kN),
         arc_length=length,
         scale=s,
     )
@@ -399,7 +420,7 @@ def extent(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
     ----------
     curves : sequence of BSplineCurve
     samples : int
-        Equally spaced parameters sampled on each curve.
+        Equally spaced parameters sampled on each curve, 2 .. :data:`MAX_SAMPLES`.
 
     Returns
     -------
@@ -409,7 +430,7 @@ def extent(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
     Raises
     ------
     CurveError
-        For an empty sequence.
+        For an empty sequence or a sample count out of range.
 
     Notes
     -----
@@ -425,8 +446,9 @@ def extent(curves: Sequence[BSplineCurve], samples: int = 513) -> float:
     """
     if not curves:
         raise CurveError("extent needs at least one curve")
+    samples = whole_number(samples, "the number of samples", 2, MAX_SAMPLES)
     lo, hi = _bbox(curves, samples)
-    return float(np.linalg.norm(hi - lo))
+    return bounding_diagonal(np.vstack([lo, hi]))
 
 
 def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513, fraction: float = AUTO_TOOTH_FRACTION,
@@ -457,9 +479,9 @@ def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513, fraction: flo
     curves : sequence of BSplineCurve
         The selection the comb is drawn on.
     samples : int
-        Teeth per curve the curvature is sampled at.
+        Teeth per curve the curvature is sampled at, 2 .. :data:`MAX_TEETH`.
     fraction : float
-        :math:`f`, > 0.
+        :math:`f`, a finite number > 0.
     percentile : float
         :math:`q`, in (0, 100].
 
@@ -491,6 +513,9 @@ def auto_scale(curves: Sequence[BSplineCurve], samples: int = 513, fraction: flo
     """
     if not curves:
         raise CurveError("auto_scale needs at least one curve")
+    samples = whole_number(samples, "the number of samples", 2, MAX_TEETH)
+    fraction = real_number(fraction, "auto_scale: fraction", 0.0)
+    percentile = real_number(percentile, "auto_scale: percentile", 0.0, 100.0)
     if not (0 < fraction and 0 < percentile <= 100):
         raise CurveError(f"auto_scale: fraction must be > 0 and percentile in (0, 100], got {fraction!r}, {percentile!r}")
     ks = []

@@ -72,6 +72,36 @@ samples, a local maximum narrower than the sample spacing (a feature far
 smaller than a knot span divided by :data:`SAMPLES_PER_SPAN`); even then the
 value stays at most the certified parametric bound.
 
+Hausdorff distance: certified by Bezier hulls
+---------------------------------------------
+:func:`hausdorff_bound` bounds both one-sided distances from above.  For any
+map :math:`\\varphi` from :math:`a`'s parameter to :math:`b`'s,
+:math:`d(a(u), b) \\le \\lVert a(u) - b(\\varphi(u)) \\rVert`.  On an interval
+inside one span of :math:`a`, take :math:`\\varphi` linear between the foot
+points of the interval's ends; where it maps into one span of :math:`b`,
+:math:`e(u) = a(u) - b(\\varphi(u))` is a polynomial of degree
+:math:`m = \\max(p, q)`, its Bezier coefficients (from its values at
+:math:`m + 1` Chebyshev-Lobatto points) span a convex hull containing it, and
+the largest coefficient norm bounds :math:`\\lVert e \\rVert` there.  For
+rational curves the same holds for the numerator
+:math:`A\\, w_b(\\varphi) - B(\\varphi)\\, w_a` (degree :math:`p + q`) divided
+by the smallest Bezier coefficient of the positive denominator
+:math:`w_a\\, w_b(\\varphi)`.  An interval whose map crosses knots of
+:math:`b` is cut at the feet on :math:`a` of those knots' points; where the
+foot point jumps (the curve comes back close to itself, a closed curve's
+seam), each half is held at its end's foot instead (a constant map).
+Intervals whose bound exceeds the best distance found are halved, their
+middles projected, until every bound is within ``rtol`` of it: the cost is
+linear in the spans, plus a few halvings near the maximum.  The map need not
+be the true foot-point map (any map gives an upper bound), so the bound holds
+whatever the projections find; they only decide how fast it closes in.
+
+Magnitudes
+----------
+Curves whose poles reach beyond ``2**±200`` (coordinates near ``1e300`` or
+``1e-300``, whose squares overflow or underflow) are measured after dividing
+both by a power of two, which is exact; the distances are multiplied back.
+
 References
 ----------
 The NURBS Book (Piegl & Tiller, 1997), 6.1 (point inversion by Newton's
@@ -82,11 +112,12 @@ distance between the two curves").
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import comb
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .bspline import BSplineCurve, CurveError
+from .bspline import BSplineCurve, CurveError, extreme_scale
 
 __all__ = [
     "DistanceResult",
@@ -94,6 +125,7 @@ __all__ = [
     "parametric_bound",
     "refined_one_sided_distance",
     "refined_hausdorff_distance",
+    "hausdorff_bound",
     "certified_deviation",
     "project_points",
     "local_distances",
@@ -115,6 +147,19 @@ MIN_DENSE = 2048
 NEWTON_ITERATIONS = 8
 #: Relative accuracy of the certified parametric bound.
 PARAMETRIC_RTOL = 1e-6
+#: :func:`hausdorff_bound`: relative accuracy, halvings, open intervals at most, and the
+#: absolute floor (times the largest pole coordinate) below which distances are rounding.
+HULL_RTOL = 1e-6
+#: :func:`certified_deviation`'s accuracy of the two-sided distance.
+CERTIFIED_RTOL = 1e-9
+HULL_ROUNDS = 48
+HULL_MAX_INTERVALS = 1 << 16
+HULL_ATOL = 1e-11
+#: A linear map steeper than this (dst parameter per src parameter) is also bounded with
+#: each half held at its end's foot point: the nearest point runs fast or jumps there.
+HULL_JUMP_SLOPE = 8.0
+#: Dense samples a span (at least :data:`MIN_DENSE` in all) seeding :func:`hausdorff_bound`'s projections.
+HULL_SEEDS_PER_SPAN = 4
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 
 
@@ -166,6 +211,11 @@ def _check(a: BSplineCurve, b: BSplineCurve) -> None:
         raise CurveError("distances are measured between two BSplineCurve objects")
     if a.dim != b.dim:
         raise CurveError(f"the curves live in different dimensions ({a.dim} and {b.dim})")
+
+
+def _times(r: DistanceResult, s: float) -> DistanceResult:
+    """``r`` with its distances multiplied by ``s``."""
+    return DistanceResult(r.value * s, r.lower * s, r.at, r.side)
 
 
 def _merged_breaks(a: BSplineCurve, b: BSplineCurve) -> np.ndarray:
@@ -326,6 +376,9 @@ def parametric_bound(a: BSplineCurve, b: BSplineCurve, rtol: float = PARAMETRIC_
     (2.0, 1.0, True)
     """
     _check(a, b)
+    sc = extreme_scale(a, b)
+    if sc != 1.0:
+        return _times(parametric_bound(a.scaled(1.0 / sc), b.scaled(1.0 / sc), rtol), sc)
     b = _aligned(b, a)
     breaks = _merged_breaks(a, b)
     exact = not (a.is_rational or b.is_rational)
@@ -518,10 +571,292 @@ def local_distances(points: np.ndarray, curve: BSplineCurve, seeds: np.ndarray, 
     return best
 
 
+# ------------------------------------------------------------ hull bound
+_BERNSTEIN: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _bernstein_from_values(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev-Lobatto points ``t`` of [0, 1] and the matrix taking a degree-``m``
+    polynomial's values there to its Bernstein (Bezier) coefficients."""
+    if m not in _BERNSTEIN:
+        t = 0.5 * (1.0 - np.cos(np.pi * np.arange(m + 1) / max(m, 1)))
+        k = np.arange(m + 1)
+        B = np.array([comb(m, j) for j in k]) * t[:, None] ** k * (1.0 - t[:, None]) ** (m - k)
+        _BERNSTEIN[m] = (t, np.linalg.inv(B))
+    return _BERNSTEIN[m]
+
+
+def _homogeneous(curve: BSplineCurve):
+    """``u -> (w x, w)`` of a curve (``w = 1`` for a polynomial one), degree-``p`` pieces."""
+    if curve.weights is not None:
+        return curve._spline(True)
+    spl = curve._spline(False)
+    return lambda u: np.concatenate([spl(u), np.ones((np.size(u), 1))], axis=1)
+
+
+class _HullSide:
+    """One direction src -> dst of :func:`hausdorff_bound`: intervals of src's parameter,
+    each inside one span of src, with a linear map into one span of dst."""
+
+    def __init__(self, src: BSplineCurve, dst: BSplineCurve, name: str):
+        self.src, self.dst, self.name = src, dst, name
+        self.sbr = np.unique(src.knots)
+        self.dbr = np.unique(dst.knots)
+        self.rational = src.is_rational or dst.is_rational
+        if self.rational:
+            self.hs, self.hd = _homogeneous(src), _homogeneous(dst)
+            self.m = src.degree + dst.degree
+        else:
+            self.ps = PiecewisePolynomial(src, self.sbr)
+            self.pd = PiecewisePolynomial(dst, self.dbr)
+            self.m = max(src.degree, dst.degree)
+        self.proj = _Projector(dst, HULL_SEEDS_PER_SPAN)
+        self.dinner = self.dbr[1:-1]
+
+    def start(self):
+        """Foot points on dst of src's break points (seeded by the same parameter and the two nearest dense samples)."""
+        u = self.sbr
+        v, f = self.proj(self.src(u), u)
+        return u, v, f
+
+    def split_at_knots(self, ul, uh, vl, vh):
+        """Cut the intervals whose linear map crosses knots of dst, at the feet on src of
+        dst's knot points, so that each piece maps into one span of dst.  Intervals where
+        the foot point jumps (far-apart end feet, or a foot of a knot point that is not
+        inside) stay whole: :meth:`bounds` holds each half at its end's foot."""
+        k = self.dinner
+        i0 = np.searchsorted(k, np.minimum(vl, vh), side="right")
+        i1 = np.searchsorted(k, np.maximum(vl, vh), side="left")
+        cnt = np.maximum(i1 - i0, 0)
+        cnt[np.abs(vh - vl) > HULL_JUMP_SLOPE * (uh - ul)] = 0
+        if not cnt.any():
+            return ul, uh, vl, vh
+        rep = cnt + 1
+        first = np.cumsum(rep) - rep
+        g = np.repeat(np.arange(ul.size), rep)
+        j = np.arange(g.size) - first[g]
+        up = vh[g] >= vl[g]
+        # the knots in the order the map runs; the j-th piece starts at the j-th one
+        knot = lambda jj: k[np.clip(np.where(up, i0[g] + jj - 1, i1[g] - jj), 0, max(k.size - 1, 0))]  # noqa: E731
+        vs = np.where(j == 0, vl[g], knot(j))
+        ve = np.where(j == cnt[g], vh[g], knot(j + 1))
+        us = ul[g].copy()
+        inner = j > 0
+        lo, hi = ul[g][inner], uh[g][inner]
+        dv = (vh - vl)[g][inner]
+        seed = lo + (vs[inner] - vl[g][inner]) / dv * (hi - lo)
+        us[inner] = self.snap(self.dst(vs[inner]), seed, lo, hi)
+        ue = np.r_[us[1:], 0.0]
+        ue[first + cnt] = uh
+        # a cut that is not strictly inside, or out of order: that interval stays whole
+        bad = np.zeros(ul.size, dtype=bool)
+        np.logical_or.at(bad, g[inner], (us[inner] <= lo) | (us[inner] >= hi))
+        np.logical_or.at(bad, g, ue < us)
+        cut = ~bad[g]
+        whole = bad & (cnt > 0)
+        return (np.r_[us[cut], ul[whole]], np.r_[ue[cut], uh[whole]],
+                np.r_[vs[cut], vl[whole]], np.r_[ve[cut], vh[whole]])
+
+    def snap(self, dst_points, seed, lo, hi, steps=6):
+        """Parameters in [lo, hi] of the points of src nearest dst_points (Newton from seed)."""
+        u = np.clip(seed, lo, hi)
+        for _ in range(steps):
+            val, d1, d2 = self.src_eval012(u)
+            r = val - dst_points
+            f = np.einsum("ij,ij->i", r, d1)
+            gn = np.einsum("ij,ij->i", d1, d1)
+            fp = gn + np.einsum("ij,ij->i", r, d2)
+            den = np.where(fp > 0, fp, np.maximum(gn, 1e-300))
+            u = np.clip(u - f / den, lo, hi)
+        return u
+
+    def src_eval012(self, u):
+        if self.rational:
+            return self.src(u), self.src(u, 1), self.src(u, 2)
+        return self.ps.eval012(u)
+
+    def is_jump(self, ul, uh, vl, vh):
+        """Intervals still crossing a knot of dst after :meth:`split_at_knots`: the foot point jumps inside."""
+        k = self.dinner
+        return np.searchsorted(k, np.maximum(vl, vh), side="left") > np.searchsorted(k, np.minimum(vl, vh), side="right")
+
+    def bounds(self, ul, uh, vl, vh):
+        """Upper bound of |src(u) - dst(phi(u))| on each interval; where the foot point
+        jumps, of the two halves held at the end foot points."""
+        jump = self.is_jump(ul, uh, vl, vh)
+        out = np.full(ul.size, np.inf)
+        ok = ~jump
+        out[ok] = self.hull_bounds(ul[ok], uh[ok], vl[ok], vh[ok])
+        # steep maps (the foot point runs fast or jumps): also the halves held at the end feet
+        held = jump | (np.abs(vh - vl) > HULL_JUMP_SLOPE * (uh - ul))
+        if held.any():
+            um = 0.5 * (ul[held] + uh[held])
+            a0, a1 = vl[held], vh[held]
+            two = np.maximum(self.hull_bounds(ul[held], um, a0, a0), self.hull_bounds(um, uh[held], a1, a1))
+            out[held] = np.minimum(out[held], two)
+        return out
+
+    def hull_bounds(self, ul, uh, vl, vh):
+        """Upper bound of |src(u) - dst(phi(u))| on each interval (Bernstein hull)."""
+        t, Minv = _bernstein_from_values(self.m)
+        if ul.size == 0:
+            return np.zeros(0)
+        U = ul[:, None] + (uh - ul)[:, None] * t[None, :]
+        V = vl[:, None] + (vh - vl)[:, None] * t[None, :]
+        if self.rational:
+            d = self.src.dim
+            Hs = self.hs(U.ravel()).reshape(U.shape + (d + 1,))
+            Hd = self.hd(V.ravel()).reshape(V.shape + (d + 1,))
+            N = Hs[..., :d] * Hd[..., d:] - Hd[..., :d] * Hs[..., d:]
+            D = Hs[..., d] * Hd[..., d]
+            CN = np.einsum("kj,ijd->ikd", Minv, N)
+            CD = np.einsum("kj,ij->ik", Minv, D)
+            top = np.sqrt(np.einsum("ikd,ikd->ik", CN, CN)).max(axis=1)
+            low = CD.min(axis=1)
+            return np.where(low > 0, top / np.where(low > 0, low, 1.0), np.inf)
+        mid_u = 0.5 * (ul + uh)
+        mid_v = 0.5 * (vl + vh)
+        su = np.repeat(self.ps.span(mid_u), t.size)
+        sv = np.repeat(self.pd.span(mid_v), t.size)
+        E = (self.ps(U.ravel(), 0, su) - self.pd(V.ravel(), 0, sv)).reshape(U.shape + (-1,))
+        C = np.einsum("kj,ijd->ikd", Minv, E)
+        return np.sqrt(np.einsum("ikd,ikd->ik", C, C)).max(axis=1)
+
+    def pair_distance(self, u, v):
+        """|src(u) - dst(v)| for paired parameters."""
+        return np.linalg.norm(self.src(u) - self.dst(v), axis=1)
+
+    def project(self, u, seed):
+        """Foot points on dst of src(u), seeded by ``seed``, by ``u`` and by the two nearest dense samples
+        (two: at a closed curve's seam the nearest can lie at the wrong end)."""
+        return self.proj(self.src(u), np.column_stack([seed, u]))
+
+
+def hausdorff_bound(a: BSplineCurve, b: BSplineCurve, rtol: float = HULL_RTOL) -> DistanceResult:
+    """The two-sided (Hausdorff) distance, certified from above by Bezier hulls (module doc).
+
+    Parameters
+    ----------
+    a, b : BSplineCurve
+        Curves of the same dimension; ``b``'s parameter range is mapped
+        affinely onto ``a``'s.
+    rtol : float
+        Refine until ``value <= lower * (1 + rtol)`` (or :data:`HULL_ROUNDS`
+        halvings, or :data:`HULL_MAX_INTERVALS` open intervals: then ``value``
+        is still an upper bound, only a looser one).
+
+    Returns
+    -------
+    DistanceResult
+        ``value`` an upper bound of the distance (up to rounding, also for
+        rational curves), ``lower`` the largest distance found at a foot
+        point, ``at`` and ``side`` where.
+
+    Raises
+    ------
+    CurveError
+        As :func:`parametric_bound`.
+
+    Notes
+    -----
+    Cost linear in the spans of both curves plus a few refinements near the
+    maximum; about a tenth of :func:`certified_deviation`'s sampled
+    refinement on a 1027-pole curve against a 35-pole one
+    (``benchmarks/bench_deviation.py``).  Thesis table 3.6's measure.
+
+    Examples
+    --------
+    >>> a = BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [1, 0]])
+    >>> b = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[0, 0.5], [0.8, 0.5], [1, 0.5]])
+    >>> r = hausdorff_bound(a, b)
+    >>> bool(0.5 <= r.value <= 0.5 * (1 + 1e-6)), r.lower
+    (True, 0.5)
+    """
+    _check(a, b)
+    sc = extreme_scale(a, b)
+    if sc != 1.0:
+        return _times(hausdorff_bound(a.scaled(1.0 / sc), b.scaled(1.0 / sc), rtol), sc)
+    b = _aligned(b, a)
+    if _same(a, b):
+        return DistanceResult(0.0, 0.0, float(a.domain[0]), "a->b")
+    sides = [_HullSide(a, b, "a->b"), _HullSide(b, a, "b->a")]
+    atol = HULL_ATOL * max(float(np.abs(c.poles).max()) for c in (a, b))
+    best, at, where = 0.0, float(a.domain[0]), "a->b"
+    kept = 0.0  # the largest bound of the intervals settled
+    work = []
+    for s in sides:
+        u, v, f = s.start()
+        k = int(np.argmax(f))
+        if f[k] > best:
+            best, at, where = float(f[k]), float(u[k]), s.name
+        work.append(s.split_at_knots(u[:-1], u[1:], v[:-1], v[1:]))
+    for _ in range(HULL_ROUNDS):
+        bounds = [s.bounds(*w) for s, w in zip(sides, work)]
+        thr = max(best * (1.0 + rtol), atol)
+        open_ = sum(int(np.count_nonzero(bd > thr)) for bd in bounds)
+        for bd in bounds:
+            if np.any(bd <= thr):
+                kept = max(kept, float(bd[bd <= thr].max()))
+        if open_ == 0 or open_ > HULL_MAX_INTERVALS:
+            work = [tuple(x[bd > thr] for x in w) for w, bd in zip(work, bounds)]
+            break
+        nxt = []
+        for s, w, bd in zip(sides, work, bounds):
+            ul, uh, vl, vh = (x[bd > thr] for x in w)
+            if ul.size == 0:
+                nxt.append((ul, uh, vl, vh))
+                continue
+            # an end paired with a point of dst farther than the best distance (a knot cut whose
+            # foot lies elsewhere) is paired anew with its own foot point: every end then stays
+            # within the best distance, and the bounds close in on it as the intervals shrink
+            for uu, vv in ((ul, vl), (uh, vh)):
+                far = np.flatnonzero(s.pair_distance(uu, vv) > thr)
+                if far.size:
+                    vv[far], ff = s.project(uu[far], vv[far])
+                    k = int(np.argmax(ff))
+                    if ff[k] > best:
+                        best, at, where = float(ff[k]), float(uu[far][k]), s.name
+            um = 0.5 * (ul + uh)
+            vm, fm = s.project(um, 0.5 * (vl + vh))
+            k = int(np.argmax(fm))
+            if fm[k] > best:
+                best, at, where = float(fm[k]), float(um[k]), s.name
+            nxt.append(s.split_at_knots(np.r_[ul, um], np.r_[um, uh], np.r_[vl, vm], np.r_[vm, vh]))
+        work = nxt
+    for s, w in zip(sides, work):
+        if w[0].size:
+            kept = max(kept, float(s.bounds(*w).max()))
+    out = DistanceResult(max(kept, best), best, at, where)
+    if not np.isfinite(out.value):  # no finite hull (weights too wild for the rational bound)
+        return _sampled_two_sided(a, b, None, out)
+    return out
+
+
+def _sampled_two_sided(a: BSplineCurve, b: BSplineCurve, per_span: int | None,
+                       hull: DistanceResult) -> DistanceResult:
+    """Both one-sided distances by sampling and local optimisation (module doc), at most ``hull``."""
+    breaks = _merged_breaks(a, b)
+    per = per_span or _per_span(a, b)
+    ab = _one_sided(a, b, breaks, per, "a->b")
+    ba = _one_sided(b, a, breaks, per, "b->a")
+    s = ab if ab.lower >= ba.lower else ba
+    return DistanceResult(min(max(ab.value, ba.value), hull.value), max(ab.lower, ba.lower, hull.lower), s.at, s.side)
+
+
+def _same(a: BSplineCurve, b: BSplineCurve) -> bool:
+    """The same curve, written the same way."""
+    return (a.degree == b.degree and np.array_equal(a.knots, b.knots) and np.array_equal(a.poles, b.poles)
+            and (a.weights is None) == (b.weights is None)
+            and (a.weights is None or np.array_equal(a.weights, b.weights)))
+
+
 # ---------------------------------------------------------------- hausdorff
 def refined_one_sided_distance(a: BSplineCurve, b: BSplineCurve, per_span: int | None = None) -> DistanceResult:
     """:math:`\\sup_u d(a(u), b)`, by sampling and local optimisation (module doc)."""
     _check(a, b)
+    sc = extreme_scale(a, b)
+    if sc != 1.0:
+        return _times(refined_one_sided_distance(a.scaled(1.0 / sc), b.scaled(1.0 / sc), per_span), sc)
     b = _aligned(b, a)
     return _one_sided(a, b, _merged_breaks(a, b), per_span or _per_span(a, b), "a->b")
 
@@ -724,13 +1059,17 @@ def certified_deviation(a: BSplineCurve, b: BSplineCurve, per_span: int | None =
     (0.15, True)
     """
     _check(a, b)
+    sc = extreme_scale(a, b)
+    if sc != 1.0:
+        d = certified_deviation(a.scaled(1.0 / sc), b.scaled(1.0 / sc), per_span)
+        return CertifiedDeviation(_times(d.parametric, sc), _times(d.hausdorff, sc))
     b = _aligned(b, a)
-    breaks = _merged_breaks(a, b)
-    per = per_span or _per_span(a, b)
     par = parametric_bound(a, b)
-    ab = _one_sided(a, b, breaks, per, "a->b")
-    ba = _one_sided(b, a, breaks, per, "b->a")
-    h = ab if ab.lower >= ba.lower else ba
-    value = min(max(ab.value, ba.value), par.value)
-    lower = min(max(ab.lower, ba.lower), par.value)
+    hull = hausdorff_bound(a, b, CERTIFIED_RTOL)
+    if hull.value <= hull.lower * (1.0 + PARAMETRIC_RTOL):
+        h = hull
+    else:  # the hulls did not close in (a nearest point that jumps often): sample densely as well
+        h = _sampled_two_sided(a, b, per_span, hull)
+    value = min(h.value, par.value)
+    lower = min(h.lower, par.value)
     return CertifiedDeviation(par, DistanceResult(value, lower, h.at, h.side))

@@ -11,6 +11,11 @@
   other's samples.  With ``s`` samples a span the polyline is within
   ``O(h^2 \\kappa)`` of the curve; the defaults keep that far below any
   tolerance a user sets (see :func:`_sample_count`).
+
+Any magnitude: distances are taken of samples divided by one power of two
+(:func:`~sketchwb_core.bspline.magnitude_scale`, exact), so curves near
+``1e300`` give their true distances, not overflows.  An explicit sample count
+``n`` is a whole number in ``[2,`` :data:`MAX_EXPLICIT_SAMPLES` ``]``.
 """
 
 from __future__ import annotations
@@ -18,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .bspline import BSplineCurve
+from .bspline import BSplineCurve, magnitude_scale, row_norms
+from .checks import whole_number
 
 __all__ = [
     "estimate_parametric_distance",
@@ -27,11 +33,14 @@ __all__ = [
     "GridDistanceEstimate",
     "SAMPLES_PER_SPAN",
     "MAX_SAMPLES",
+    "MAX_EXPLICIT_SAMPLES",
 ]
 
 #: Samples per non-empty knot span, and the overall cap.
 SAMPLES_PER_SPAN = 64
 MAX_SAMPLES = 400_000
+#: The most samples a caller may ask for explicitly (``n=``): 4 million points.
+MAX_EXPLICIT_SAMPLES = 4_000_000
 
 
 def _sample_count(*curves: BSplineCurve) -> int:
@@ -48,19 +57,33 @@ def _normalised(c: BSplineCurve, n: int) -> np.ndarray:
     return c(np.linspace(a, b, n))
 
 
+def _count(n: int | None, *curves: BSplineCurve) -> int:
+    """The sample count: ``n`` checked, or the default for ``curves``."""
+    if n is None or (not isinstance(n, bool) and n == 0):
+        return _sample_count(*curves)
+    return whole_number(n, "the number of samples", 2, MAX_EXPLICIT_SAMPLES)
+
+
 def estimate_parametric_distance(a: BSplineCurve, b: BSplineCurve, n: int | None = None) -> float:
     """Largest distance between ``a`` and ``b`` at equal normalised parameters."""
-    n = n or _sample_count(a, b)
-    return float(np.max(np.linalg.norm(_normalised(a, n) - _normalised(b, n), axis=1)))
+    n = _count(n, a, b)
+    return float(np.max(row_norms(_normalised(a, n) - _normalised(b, n))))
 
 
 def estimate_point_distances(points: np.ndarray, curve: BSplineCurve, n: int | None = None) -> np.ndarray:
     """Distance of each point to the curve (dense polyline projection)."""
-    n = n or _sample_count(curve)
+    n = _count(n, curve)
     return _to_polyline(np.asarray(points, dtype=float), _normalised(curve, n))
 
 
 def _to_polyline(P: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """Distance of each point of ``P`` to the polyline ``Y``, in units of one
+    power of two (exact), so that no square overflows."""
+    s = magnitude_scale(np.r_[np.abs(P).max(initial=0.0), np.abs(Y).max(initial=0.0)])
+    return _to_polyline_unit(P / s, Y / s) * s
+
+
+def _to_polyline_unit(P: np.ndarray, Y: np.ndarray) -> np.ndarray:
     tree = cKDTree(Y)
     _, idx = tree.query(P)
     best = np.linalg.norm(P - Y[idx], axis=1)
@@ -77,7 +100,7 @@ def _to_polyline(P: np.ndarray, Y: np.ndarray) -> np.ndarray:
 
 def estimate_hausdorff_distance(a: BSplineCurve, b: BSplineCurve, n: int | None = None) -> float:
     """Two-sided geometric distance between two curves (see module doc)."""
-    n = n or _sample_count(a, b)
+    n = _count(n, a, b)
     A, B = _normalised(a, n), _normalised(b, n)
     return float(max(_to_polyline(A, B).max(), _to_polyline(B, A).max()))
 
@@ -125,4 +148,4 @@ class GridDistanceEstimate:
 
     def __call__(self, curve: BSplineCurve) -> float:
         """The estimate for ``curve`` (see the class doc)."""
-        return float(np.max(np.linalg.norm(curve(self.params) - self.samples, axis=1)))
+        return float(np.max(row_norms(curve(self.params) - self.samples)))

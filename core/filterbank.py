@@ -104,6 +104,13 @@ def _check_level(j: int, lowest: int = 0) -> int:
     return whole_number(j, "level", lowest, MAX_LEVEL)
 
 
+def _check_rows(A: np.ndarray, rows: int, what: str) -> None:
+    """A clear error for coefficients that do not match the level."""
+    shape = np.shape(A)
+    if len(shape) not in (1, 2) or shape[0] != rows:
+        raise CurveError(f"{what} must have {rows} rows, got an array of shape {shape}")
+
+
 # --------------------------------------------------------------- direct forms
 def _quadrature(j: int, order: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes and weights, ``order`` per span of level ``j``.
@@ -306,6 +313,7 @@ def analysis_step(C: np.ndarray, j: int) -> tuple[np.ndarray, np.ndarray]:
     wavelet coefficients of what is lost (eq. 1.3.2).
     """
     j = _check_level(j, 1)
+    _check_rows(C, n_poles_of_level(j), f"level-{j} poles")
     Cc = coarse_gram_factor(j - 1).solve(_analysis_operator(j) @ C)
     QtI, QtIQ = _detail_operators(j)
     D = QtIQ.solve(QtI @ (C - refinement_matrix(j) @ Cc))
@@ -318,6 +326,9 @@ def synthesis_step(Cc: np.ndarray, D: np.ndarray | None, j: int) -> np.ndarray:
     ``D = None`` reconstructs without details: the same curve on finer knots.
     """
     j = _check_level(j, 1)
+    _check_rows(Cc, n_poles_of_level(j - 1), f"level-{j - 1} poles")
+    if D is not None:
+        _check_rows(D, 2 ** (j - 1), f"level-{j - 1} details")
     C = refinement_matrix(j) @ Cc
     if D is not None:
         C = C + wavelet_matrix(j) @ D

@@ -29,17 +29,24 @@ from typing import Iterable
 
 import numpy as np
 
-from .bspline import BSplineCurve, CurveError
+from .bspline import BSplineCurve, CurveError, homogeneous_scale
 from .checks import real_number, whole_number
 
 __all__ = ["insert_knot", "refine_knots", "insert_once", "homogeneous", "from_homogeneous"]
 
 
 def homogeneous(curve: BSplineCurve) -> np.ndarray:
-    """Poles in homogeneous form ``(w x, w y[, w z], w)``; plain poles for a polynomial curve."""
+    """Poles in homogeneous form ``(w x, w y[, w z], w)``; plain poles for a polynomial curve.
+
+    Weights far from 1 (or whose products with the poles would overflow) are
+    first divided by a common power of two (:func:`~sketchwb_core.bspline.homogeneous_scale`):
+    the same curve, with every product finite."""
     if curve.weights is None:
         return np.array(curve.poles)
     w = np.asarray(curve.weights)[:, None]
+    s = homogeneous_scale(curve.weights, curve.poles)
+    if s != 1.0:
+        w = w / s
     return np.hstack([curve.poles * w, w])
 
 

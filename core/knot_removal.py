@@ -27,14 +27,25 @@ parameters and, if that is above the tolerance, the two-sided geometric
 distance from local foot points), and the removal with the smallest
 deviation within ``tol * (1 - SAFETY)`` is taken.  The optimal step, far
 costlier, is tried only where the others all fail (or alone, when asked
-for).  When no candidate passes, the knots are moved (:func:`~sketchwb_core.refit.move_knots`)
-and the loop goes on.  The result is finally measured with
+for).  When no candidate passes, the knots are moved (:func:`~sketchwb_core.refit.move_knots`,
+up to :data:`MOVE_KNOTS` distinct interior knots) and the loop goes on.  The result is finally measured with
 :func:`sketchwb_core.distance_certified.certified_deviation` (the true two-sided distance,
 never below it within its stated accuracy); if that exceeds the tolerance,
 the last steps are undone until it does not.
 
+Count-driven removal (``count``) takes, at every step, the candidate with
+the smallest deviation; with ``auto`` the optimal step is tried only on the
+:data:`AUTO_OPTIMAL_CANDIDATES` candidate(s) the cheap steps did best on, its
+knot placement limited to :data:`OPTIMAL_NFEV` evaluations.  Every part of a
+step is linear in the number of poles (banded normal equations, a banded
+knot placement), so ``auto`` costs a small factor over ``standard``
+(``tests/core/test_bounded_work.py`` checks 5x).
+
 ``method`` in the result tells which step made the final curve; ``steps``
-lists every removal with its method.
+lists every removal with its method.  ``max_seconds`` bounds the time and
+``progress`` reports each removal (:mod:`sketchwb_core.budget`): when the
+budget runs out the best curve so far is measured and returned with
+``stopped`` saying so.
 
 The optimal method
 ------------------
@@ -65,12 +76,16 @@ surfaces", CAGD 4 (1987) 217-230 (removal by least squares, the data-reduction v
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Callable
+import math
+import time
+import warnings
+from dataclasses import dataclass, field, replace
+from typing import Callable, Optional
 
 import numpy as np
 
-from .bspline import BSplineCurve, CurveError
+from .bspline import BSplineCurve, CurveError, extreme_scale
+from .budget import Progress, TimeBudget
 from .checks import real_number, whole_number
 from .distance_certified import certified_deviation
 from .optimal_knots import optimal_removal
@@ -87,6 +102,9 @@ __all__ = [
     "parse_method",
     "CANDIDATES_PER_STEP",
     "OPTIMAL_CANDIDATES",
+    "AUTO_OPTIMAL_CANDIDATES",
+    "OPTIMAL_NFEV",
+    "MOVE_KNOTS",
     "SAFETY",
 ]
 
@@ -94,6 +112,12 @@ __all__ = [
 CANDIDATES_PER_STEP = 4
 #: Candidates per step for the costly optimal step (alone, or as the fallback).
 OPTIMAL_CANDIDATES = 2
+#: With ``method="auto"``, the optimal step of a count-driven removal is tried
+#: on this many candidates only: those the cheap steps did best on.
+AUTO_OPTIMAL_CANDIDATES = 1
+#: Residual evaluations of the optimal step's knot placement (it starts from
+#: the knots of ``C''``, one removed, and settles within a few).
+OPTIMAL_NFEV = 100
 #: The in-loop check accepts a step below ``tol * (1 - SAFETY)``: it samples,
 #: and the final measurement must not exceed ``tol``.
 SAFETY = 0.02
@@ -129,6 +153,11 @@ class KnotRemovalResult:
     steps : tuple of StepInfo
         Every removal, in order, with the method used.
     poles_before, poles_after : int
+    stopped : str
+        Empty, or why the removal ended early: ``"time budget of 30 s reached
+        after 41 of 87 removals"``.  The curve is then the best one so far
+        (fewer removals than asked for, or than the tolerance would allow),
+        still measured as above.
     """
 
     curve: BSplineCurve
@@ -138,8 +167,10 @@ class KnotRemovalResult:
     steps: tuple[StepInfo, ...] = field(default_factory=tuple)
     poles_before: int = 0
     poles_after: int = 0
+    stopped: str = ""
 
     def summary(self) -> dict:
+        """The result as plain numbers and strings (the command line's JSON summary)."""
         counts: dict[str, int] = {}
         for s in self.steps:
             counts[s.method] = counts.get(s.method, 0) + 1
@@ -151,6 +182,7 @@ class KnotRemovalResult:
             "method": self.method,
             "steps": len(self.steps),
             "steps_by_method": counts,
+            "stopped": self.stopped or None,
         }
 
 
@@ -165,10 +197,13 @@ class _Context:
     fitter: Refitter | None
     end_order: int
     checker: DeviationChecker
+    budget: TimeBudget = field(default_factory=TimeBudget)
 
 
 def _standard_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurve | None:
     st = removal_step(current, u)
+    if not math.isfinite(st.bound):
+        return None  # no valid curve (a rational one would get a weight <= 0)
     k, n = st.changed_pole, current.n_poles
     if k >= 0 and (k <= ctx.end_order or k >= n - 1 - ctx.end_order):
         return None  # would move an end pole the continuity keeps
@@ -206,9 +241,12 @@ def _optimal_step(ctx: _Context, current: BSplineCurve, u: float) -> BSplineCurv
     those knots; whichever is closest (module doc)."""
     if ctx.fitter is None or _optimal_applies(current) is not None:
         return None
+    left = ctx.budget.remaining()
     try:
-        with np.errstate(all="ignore"):
-            res = optimal_removal(current, u)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a knot placement cut short is still a candidate
+            res = optimal_removal(current, u, max_nfev=OPTIMAL_NFEV,
+                                  max_seconds=None if math.isinf(left) else max(left, 0.0))
     except (ValueError, ArithmeticError, np.linalg.LinAlgError):
         return None
     if res is None or res.knots.size != current.knots.size - 1:
@@ -274,13 +312,13 @@ def parse_method(method: str, curve: BSplineCurve) -> list[str]:
 
 
 # --------------------------------------------------------------- public API
-def _prepare(curve: BSplineCurve, method: str, continuity: str):
+def _prepare(curve: BSplineCurve, method: str, continuity: str, budget: Optional[TimeBudget] = None):
     if not isinstance(curve, BSplineCurve):
         raise CurveError("knot removal takes a BSplineCurve")
     r = end_order(continuity)
     methods = parse_method(method, curve)
     fitter = None if curve.is_rational else Refitter(curve.require_polynomial("knot removal"), r)
-    return methods, _Context(curve, fitter, r, DeviationChecker(curve))
+    return methods, _Context(curve, fitter, r, DeviationChecker(curve), budget or TimeBudget())
 
 
 def _knot_value(curve: BSplineCurve, index_or_value) -> float:
@@ -376,10 +414,14 @@ def remove_knot(curve: BSplineCurve, index_or_value, method: str = "auto", conti
     >>> r.poles_before, r.poles_after, bool(r.max_deviation < 1e-12)
     (6, 5, True)
     """
-    methods, ctx = _prepare(curve, method, continuity)
+    if not isinstance(curve, BSplineCurve):
+        raise CurveError("knot removal takes a BSplineCurve")
     u = _knot_value(curve, index_or_value)
-    checker = ctx.checker
-    best = _best_step(ctx, methods, curve, u, checker, None)
+    sc = extreme_scale(curve)
+    if sc != 1.0:
+        return _rescaled(remove_knot(curve.scaled(1.0 / sc), u, method, continuity), sc)
+    methods, ctx = _prepare(curve, method, continuity)
+    best = _best_step(ctx, methods, curve, u, ctx.checker, None)
     if best is None:
         raise CurveError(f"no method ({', '.join(methods)}) can remove {u:g} with {continuity} ends kept")
     dev, name, out = best
@@ -416,6 +458,8 @@ def remove_knots(
     continuity: str = "C0",
     move: bool = True,
     candidates: int = CANDIDATES_PER_STEP,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
 ) -> KnotRemovalResult:
     """Remove ``count`` knots, or as many as keep the curve within ``tol``.
 
@@ -440,10 +484,20 @@ def remove_knots(
         can be removed, then go on (only in tolerance mode, with the
         least-squares method).
     candidates : int
-        Knots tried per step, best Tiller bound first (at most
-        :data:`OPTIMAL_CANDIDATES` for the costly optimal step: with
-        ``method="optimal"`` a step costs a nonlinear knot placement on ``C''``,
-        so long curves take seconds; ``auto`` is the fast default).
+        Knots tried per step, best Tiller bound first, ``>= 1``.  The costly
+        optimal step (a nonlinear knot placement on ``C''``) is tried on
+        fewer: with ``auto`` on the :data:`AUTO_OPTIMAL_CANDIDATES` the other
+        steps did best on (count mode) or, where they all fail, on
+        :data:`OPTIMAL_CANDIDATES` (tolerance mode); alone, on at most
+        :data:`OPTIMAL_CANDIDATES`.
+    max_seconds : float, optional
+        Time budget in seconds (``>= 0``; ``None``: none).  It is checked
+        between removals; when it has passed, the best curve so far is
+        measured and returned with :attr:`KnotRemovalResult.stopped` saying
+        so, and a ``RuntimeWarning``.
+    progress : callable, optional
+        ``progress(done, total, message)`` after each removal: ``total`` is
+        ``count`` in count mode, ``None`` in tolerance mode.
 
     Returns
     -------
@@ -452,14 +506,16 @@ def remove_knots(
         from ``curve``, the method of the last step (``"+moved"`` when the
         knots were moved) and every step.  In tolerance mode
         ``max_deviation <= tol`` always holds (if no removal keeps it, the
-        input comes back with ``method == "none"``).
+        input comes back with ``method == "none"``).  ``stopped`` is set when
+        the time budget ended the removals early.
 
     Raises
     ------
     CurveError
         For neither or both of ``count`` and ``tol``, a ``count`` that is not
         a whole number in ``[0, interior knot copies]``, a negative or
-        non-finite ``tol``, an unknown method or continuity, a method that
+        non-finite ``tol``, a ``candidates`` below 1, a bad ``max_seconds``
+        or ``progress``, an unknown method or continuity, a method that
         does not apply to the curve, or (``count``) when the end conditions
         stop the removals early.
 
@@ -471,6 +527,12 @@ def remove_knots(
     thesis's measure of table 3.6, the infinity norm of the distance between
     the two curves, certified by
     :func:`sketchwb_core.distance_certified.certified_deviation`.
+
+    The work of one step is the ranking (a Tiller step per distinct knot) and
+    a few refits and measurements, all linear in the number of poles (banded
+    normal equations, a banded knot placement for the optimal step), so
+    ``auto`` costs a small factor over ``standard``.  Poles beyond
+    ``2**±200`` are scaled exactly (by a power of two) for the work.
 
     Examples
     --------
@@ -485,47 +547,88 @@ def remove_knots(
     """
     if (count is None) == (tol is None):
         raise CurveError("give exactly one of count (a number of knots) and tol (a distance)")
-    methods, ctx = _prepare(curve, method, continuity)
-    n_inner = int(curve.knots.size - 2 * (curve.degree + 1))
+    budget = TimeBudget(max_seconds, progress)
+    candidates = whole_number(candidates, "candidates", minimum=1)
     if count is not None:
         count = whole_number(count, "count", minimum=0)
-        if count > n_inner:
-            raise CurveError(f"the curve has {n_inner} interior knot copies; cannot remove {count}")
     else:
         tol = real_number(tol, "tol", minimum=0)
-    checker = ctx.checker
+    if not isinstance(curve, BSplineCurve):
+        raise CurveError("knot removal takes a BSplineCurve")
+    n_inner = int(curve.knots.size - 2 * (curve.degree + 1))
+    if count is not None and count > n_inner:
+        raise CurveError(f"the curve has {n_inner} interior knot copies; cannot remove {count}")
+    sc = extreme_scale(curve)  # poles beyond 2**±200: the work on the curve divided by sc (exact)
+    work = curve if sc == 1.0 else curve.scaled(1.0 / sc)
+    methods, ctx = _prepare(work, method, continuity, budget)
     if count is not None:
-        return _remove_count(curve, count, methods, ctx, checker, candidates)
-    return _remove_tol(curve, tol, methods, ctx, checker, candidates, move)
+        res = _remove_count(work, count, methods, ctx, candidates)
+    else:
+        res = _remove_tol(work, tol / sc, methods, ctx, candidates, move)
+    return res if sc == 1.0 else _rescaled(res, sc)
 
 
-def _remove_count(curve, count, methods, ctx, checker, candidates) -> KnotRemovalResult:
+def _rescaled(res: KnotRemovalResult, s: float) -> KnotRemovalResult:
+    """A result computed on the curve divided by ``s``, for the curve itself."""
+    steps = tuple(replace(st, deviation=st.deviation * s) for st in res.steps)
+    return replace(res, curve=res.curve.scaled(s), max_deviation=res.max_deviation * s,
+                   parametric_deviation=res.parametric_deviation * s, steps=steps)
+
+
+def _stop(ctx: _Context, curve: BSplineCurve, current: BSplineCurve, steps, last: str, after: str):
+    """The best curve so far, measured, marked as stopped by the budget (with a warning)."""
+    message = ctx.budget.stop_message(after)
+    ctx.budget.warn(f"knot removal: {message}", stacklevel=4)
+    return replace(_finish(curve, current, steps, last), stopped=message)
+
+
+def _remove_count(curve, count, methods, ctx, candidates) -> KnotRemovalResult:
+    """``count`` greedy removals: the cheap steps on ``candidates`` knots, the optimal on few (module doc)."""
     current, steps, last = curve, [], "none"
-    per_step = max(candidates, 1) if methods != ["optimal"] else min(max(candidates, 1), OPTIMAL_CANDIDATES)
-    for _ in range(count):
-        best = None
-        for u in _candidates(current, per_step):
-            res = _best_step(ctx, methods, current, u, checker, None)
-            if res is not None and (best is None or res[0] < best[0]):
-                best = res + (u,)
-        if best is None:
+    cheap = [m for m in methods if m != "optimal"]
+    costly = "optimal" in methods
+    per_step = candidates if cheap else min(candidates, OPTIMAL_CANDIDATES)
+    budget = ctx.budget
+    step_time, t_last = 0.0, time.monotonic()
+    for k in range(count):
+        if budget.expired(reserve=step_time):  # a removal that would end past the deadline is not started
+            return _stop(ctx, curve, current, steps, last, f"{k} of {count} removals")
+        found = []  # (deviation, method, curve, knot)
+        tried = _candidates(current, per_step)
+        for u in tried:
+            res = _best_step(ctx, cheap, current, u, ctx.checker, None) if cheap else None
+            found.append(None if res is None else res + (u,))
+        if costly:  # alone on every candidate; with auto only where the cheap steps did best
+            order = sorted(range(len(tried)), key=lambda i: math.inf if found[i] is None else found[i][0])
+            for i in order[:AUTO_OPTIMAL_CANDIDATES] if cheap else order:
+                res = _best_step(ctx, ["optimal"], current, tried[i], ctx.checker, None)
+                if res is not None and (found[i] is None or res[0] < found[i][0]):
+                    found[i] = res + (tried[i],)
+        done = [f for f in found if f is not None]
+        if not done:
             raise CurveError(
                 f"could not remove more than {len(steps)} knots with {', '.join(methods)} and the end conditions"
             )
-        dev, name, current, u = best
+        dev, name, current, u = min(done, key=lambda f: f[0])
         steps.append(StepInfo(u, name, dev, current.n_poles))
         last = name
+        budget.report(k + 1, count, f"knots removed ({name} step, deviation {dev:.3g})")
+        now = time.monotonic()
+        step_time, t_last = now - t_last, now
     return _finish(curve, current, steps, last)
 
 
-def _remove_tol(curve, tol, methods, ctx, checker, candidates, move) -> KnotRemovalResult:
+def _remove_tol(curve, tol, methods, ctx, candidates, move) -> KnotRemovalResult:
+    """Greedy removals while the deviation stays within ``tol`` (module doc), then the final measurement."""
     limit = tol * (1.0 - SAFETY)
+    checker, budget = ctx.checker, ctx.budget
     current, steps = curve, []
     history: list[tuple[BSplineCurve, int, str]] = []
     can_move = move and "lsq" in methods and ctx.fitter is not None
     moved, moved_at, last = False, -1, "none"
+    stopped = ""
     if "lsq" in methods and ctx.fitter is not None:
-        current, batch_steps = _batches(current, ctx, checker, limit)
+        current, batch_steps, stopped = _batches(current, ctx, checker, limit)
         for st in batch_steps:
             steps.append(st)
         if batch_steps:
@@ -535,8 +638,12 @@ def _remove_tol(curve, tol, methods, ctx, checker, candidates, move) -> KnotRemo
     # with other methods at hand it is tried only where they all fail.
     main = [m for m in methods if m != "optimal"] or methods
     fallback = [m for m in methods if m not in main]
-    per_step = max(candidates, 1) if main != ["optimal"] else min(max(candidates, 1), OPTIMAL_CANDIDATES)
-    while True:
+    per_step = candidates if main != ["optimal"] else min(candidates, OPTIMAL_CANDIDATES)
+    step_time, t_last = 0.0, time.monotonic()
+    while not stopped:
+        if budget.expired(reserve=step_time):
+            stopped = budget.stop_message(f"{len(steps)} removals (the tolerance may allow more)")
+            break
         best = None
         for u in _candidates(current, per_step):
             res = _best_step(ctx, main, current, u, checker, limit)
@@ -549,7 +656,12 @@ def _remove_tol(curve, tol, methods, ctx, checker, candidates, move) -> KnotRemo
                     best = res + (u,)
         if best is None and can_move and moved_at != len(steps) and interior_knots(current)[0].size:
             moved_at = len(steps)
-            mv = ctx.fitter.move(current.knots)
+            if interior_knots(current)[0].size > MOVE_KNOTS:
+                continue
+            try:
+                mv = ctx.fitter.move(current.knots)
+            except CurveError:  # a singular refit: no moved knots
+                mv = None
             if mv is not None and checker.deviation(mv, None) < checker.deviation(current, None):
                 current, moved = mv, True
                 history.append((current, len(steps), _label(last, moved)))
@@ -559,13 +671,23 @@ def _remove_tol(curve, tol, methods, ctx, checker, candidates, move) -> KnotRemo
         dev, last, current, u = best
         steps.append(StepInfo(u, last, dev, current.n_poles))
         history.append((current, len(steps), _label(last, moved)))
+        budget.report(len(steps), None, f"knots removed ({last} step, deviation {dev:.3g})")
+        now = time.monotonic()
+        step_time, t_last = now - t_last, now
+    if stopped:
+        budget.warn(f"knot removal: {stopped}", stacklevel=4)
     # final measurement; undo steps while the true distance exceeds tol
     for cand, n, label in reversed(history):
         dv = certified_deviation(curve, cand)
         if dv.hausdorff.value <= tol:
             return KnotRemovalResult(cand, dv.hausdorff.value, dv.parametric.value, label,
-                                     tuple(steps[:n]), curve.n_poles, cand.n_poles)
-    return _finish(curve, curve, [], "none")
+                                     tuple(steps[:n]), curve.n_poles, cand.n_poles, stopped)
+    return replace(_finish(curve, curve, [], "none"), stopped=stopped)
+
+
+#: Knots are moved (:meth:`sketchwb_core.refit.Refitter.move`, a finite-difference
+#: Jacobian: one refit per knot per step) only up to this many distinct interior knots.
+MOVE_KNOTS = 200
 
 
 def _batches(current: BSplineCurve, ctx: _Context, checker: DeviationChecker, limit: float):
@@ -575,12 +697,15 @@ def _batches(current: BSplineCurve, ctx: _Context, checker: DeviationChecker, li
     starts at half the candidates, halves on failure and grows again on
     success, down to 2 (single removals are left to the greedy loop).  This
     only saves refits: every accepted batch is a valid state of the greedy
-    process (the refit of the original on a sub-knot-vector).
+    process (the refit of the original on a sub-knot-vector).  Returns the
+    curve, the steps and the ``stopped`` message (empty unless the budget ran out).
     """
     steps: list[StepInfo] = []
     vals, _ = _ranked(current)
     B = vals.size // 2
     while B >= 2:
+        if ctx.budget.expired():
+            return current, steps, ctx.budget.stop_message(f"{len(steps)} removals (the tolerance may allow more)")
         vals, _ = _ranked(current)
         if vals.size < 2:
             break
@@ -589,15 +714,19 @@ def _batches(current: BSplineCurve, ctx: _Context, checker: DeviationChecker, li
         t = current.knots
         for u in take:
             t = _without(t, u)
-        out = ctx.fitter.fit(t)
+        try:
+            out = ctx.fitter.fit(t)
+        except CurveError:  # a singular refit: this batch cannot be taken
+            out = None
         dev = np.inf if out is None else checker.deviation(out, limit)
         if dev <= limit:
             current = out
             steps.extend(StepInfo(float(u), "lsq", dev, out.n_poles) for u in take)
             B = max(2, (3 * B) // 2)
+            ctx.budget.report(len(steps), None, "knots removed (least-squares batches)")
         else:
             B //= 2
-    return current, steps
+    return current, steps, ""
 
 
 def _label(last: str, moved: bool) -> str:

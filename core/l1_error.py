@@ -20,6 +20,7 @@ from numpy.polynomial.legendre import leggauss
 from scipy.linalg import solve_banded
 
 from .bspline import CurveError
+from .budget import TimeBudget
 from .real_function import Function
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "adaptive_abs_integral",
     "CROSSING_SAMPLES",
     "REL_TOL",
+    "BLOCK",
 ]
 
 Func = Callable[[np.ndarray], np.ndarray]
@@ -41,6 +43,9 @@ _GL_NODES, _GL_WEIGHTS = leggauss(16)
 #: Relative accuracy asked of each part of an integral, and the most parts refined at once.
 REL_TOL = 1e-13
 MAX_INTERVALS = 20000
+#: Pieces handled at once by the integrals and the crossing search (their
+#: memory stays bounded, whatever the number of knots).
+BLOCK = 4096
 
 
 # ------------------------------------------------------------- quarter lines
@@ -95,8 +100,16 @@ def adaptive_abs_integral(
     Adaptive Gauss-Legendre (16 nodes): an interval is accepted when the
     whole-interval rule and the rule on its two halves agree to
     ``tol_density * length`` or to :data:`REL_TOL` relatively; otherwise it is
-    halved.  One vectorised call of ``g`` per round.
+    halved.  One vectorised call of ``g`` per round, for :data:`BLOCK`
+    intervals at a time.
     """
+    if lo.size > BLOCK:
+        parts = []
+        for s0 in range(0, lo.size, BLOCK):
+            s1 = min(s0 + BLOCK, lo.size)
+            parts.append(adaptive_abs_integral(lambda x, k, s0=s0: g(x, k + s0), lo[s0:s1], hi[s0:s1],
+                                               tol_density, max_rounds))
+        return np.concatenate(parts)
     out = np.zeros(lo.size)
     idx = np.arange(lo.size)
     L, H = lo.astype(float), hi.astype(float)
@@ -175,8 +188,14 @@ def _crossings(
     """Points where ``g(., k)`` changes sign inside ``(lo_k, hi_k)``, for every ``k``.
 
     Sign changes between ``samples`` equally spaced points per piece are
-    refined by :func:`_bracketed_roots`.
+    refined by :func:`_bracketed_roots`; :data:`BLOCK` pieces at a time.
     """
+    if lo.size > BLOCK:
+        out_all: list[list[float]] = []
+        for s0 in range(0, lo.size, BLOCK):
+            s1 = min(s0 + BLOCK, lo.size)
+            out_all += _crossings(lambda x, k, s0=s0: g(x, k + s0), lo[s0:s1], hi[s0:s1], samples)
+        return out_all
     n = lo.size
     s = np.linspace(0.0, 1.0, samples)
     x = lo[:, None] + (hi - lo)[:, None] * s
@@ -257,7 +276,10 @@ def l1_error(f: Func, knots: Any, values: Any, a: Optional[float] = None, b: Opt
     F = f if isinstance(f, Function) else Function(f, u[0] if a is None else a, u[-1] if b is None else b)
     lo, hi = u[:-1], u[1:]
     m = np.diff(v) / np.diff(u)
-    return float(np.sum(_piecewise_abs_error(F, lo, hi, v[:-1], m, F.scale)))
+    total = float(np.sum(_piecewise_abs_error(F, lo, hi, v[:-1], m, F.scale)))
+    if not np.isfinite(total):
+        raise CurveError(f"the L1 distance between {F.name} and the spline is not finite ({total})")
+    return total
 
 
 def lines_error(F: Function, u: np.ndarray, lines: QuarterLines, convex: bool) -> float:
@@ -275,6 +297,7 @@ def best_values(
     start: Optional[np.ndarray] = None,
     gtol: float = 1e-13,
     max_iter: int = 60,
+    budget: Optional[TimeBudget] = None,
 ) -> tuple[np.ndarray, float]:
     """The L1-best continuous linear spline on *fixed* knots: its values and error.
 
@@ -290,7 +313,10 @@ def best_values(
 
     (moving ``v_k`` shifts each crossing by :math:`B_k(r) / (f' - s')(r)` and
     the sign jumps by 2 there).  The Hessian is tridiagonal.  A step is kept
-    only if ``F`` decreases; otherwise it is damped (Levenberg).
+    only if ``F`` decreases; otherwise it is damped (Levenberg).  With a
+    ``budget`` (:class:`sketchwb_core.budget.TimeBudget`) no step starts
+    after its deadline: every step lowers ``F``, so the values so far are the
+    best ones found.
 
     Returns
     -------
@@ -342,6 +368,8 @@ def best_values(
     radius = F.scale  # trust radius for the largest value change
     scale_g = float(u[-1] - u[0])
     for _ in range(max_iter):
+        if budget is not None and budget.expired():
+            break
         grad, ab = grad_hess(v)
         if np.max(np.abs(grad)) <= gtol * scale_g:
             break
@@ -369,7 +397,7 @@ def best_values(
                     radius *= 2.0
                 break
             radius = min(radius, big) / 4.0
-            if radius <= 1e-15 * F.scale:
+            if radius <= 1e-15 * F.scale or (budget is not None and budget.expired()):
                 break
         if not improved:
             break

@@ -75,17 +75,18 @@ L. Chieppa, thesis (Bari 2009), sections 2.2-2.3, chapter 3.
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-from scipy.integrate import quad
 from scipy.linalg import solve_banded
 
 from .bspline import BSplineCurve, CurveError
-from .checks import whole_number
-from .l1_error import QuarterLines, best_values, l1_error, lines_error, quarter_lines
+from .budget import Progress, TimeBudget, as_budget
+from .checks import real_number, whole_number
+from .l1_error import QuarterLines, adaptive_abs_integral, best_values, l1_error, lines_error, quarter_lines
 from .real_function import Function, check_interval
 
 __all__ = [
@@ -97,8 +98,12 @@ __all__ = [
     "asymptotic_l1_error",
     "start_knots",
     "jump_jacobian",
+    "check_xtol",
+    "ordered_step",
     "XTOL",
     "MAX_ITER",
+    "HISTORY_VALUES",
+    "HISTORY_ERROR_KNOTS",
     # re-exported for convenience
     "Function",
     "best_values",
@@ -113,6 +118,10 @@ Func = Callable[[np.ndarray], np.ndarray]
 XTOL = 1e-12
 #: Default iteration limits (Newton, Hamideh / inflection rule).
 MAX_ITER = {"ks": 100, "hamideh": 20000, "nonconvex": 2000}
+#: Most numbers kept in ``history_knots`` (the start and the latest steps beyond).
+HISTORY_VALUES = 2_000_000
+#: Above this many interior knots the per-step error ``E(u^k)`` is not recorded.
+HISTORY_ERROR_KNOTS = 20_000
 
 
 # ------------------------------------------------------------------ results
@@ -147,6 +156,18 @@ class LinearSplineFit:
         Sum of squared jumps ``sum Phi_i^2`` at the result (2.4.1).
     note : str
         Anything the caller should know (fallbacks taken).
+    stopped : str
+        Empty, or why the run ended before its stopping rule was met
+        (``"time budget of 30 s reached after 41 iterations"``): the result is
+        then the best one so far, and ``converged`` is false.
+
+    Notes
+    -----
+    The history holds every step while it has at most :data:`HISTORY_VALUES`
+    numbers; beyond that ``history_knots`` keeps the start and the latest
+    steps only, and with more than :data:`HISTORY_ERROR_KNOTS` interior knots
+    ``history_error`` holds ``nan`` (computing ``E`` would cost more than the
+    step).
     """
 
     knots: np.ndarray
@@ -160,6 +181,7 @@ class LinearSplineFit:
     history_step: np.ndarray = field(repr=False)
     resnorm: float = 0.0
     note: str = ""
+    stopped: str = ""
 
     @property
     def n_interior(self) -> int:
@@ -200,6 +222,7 @@ class LinearSplineFit:
             "converged": bool(self.converged),
             "method": self.method,
             "resnorm": float(self.resnorm),
+            "stopped": self.stopped or None,
             **({"note": self.note} if self.note else {}),
         }
 
@@ -326,8 +349,14 @@ class _History:
 
     def add(self, u: np.ndarray, e: float, s: float) -> None:
         self.knots.append(u.copy())
+        if len(self.knots) > 2 and len(self.knots) * u.size > HISTORY_VALUES:
+            del self.knots[1]  # the oldest step after the start
         self.error.append(e)
         self.step.append(s)
+
+    def records_error(self, u: np.ndarray) -> bool:
+        """Whether ``E(u^k)`` is recorded for knots like ``u`` (:data:`HISTORY_ERROR_KNOTS`)."""
+        return u.size - 2 <= HISTORY_ERROR_KNOTS
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.array(self.knots), np.array(self.error), np.array(self.step)
@@ -335,13 +364,15 @@ class _History:
 
 def _finish(
     F: Function, u: np.ndarray, hist: _History, it: int, converged: bool, method: str,
-    values: Optional[np.ndarray] = None, note: str = "",
+    values: Optional[np.ndarray] = None, note: str = "", stopped: str = "",
 ) -> LinearSplineFit:
     lines = quarter_lines(F, u)
     v = lines.joined_values() if values is None else values
     err = l1_error(F, u, v)
     hk, he, hs = hist.arrays()
-    if not converged:
+    if stopped:
+        warnings.warn(f"{method}: {stopped}; returning the best knots found", RuntimeWarning, stacklevel=3)
+    elif not converged:
         warnings.warn(
             f"{method}: no convergence after {it} iterations (last knot move {hs[-1]:.3g}); "
             "returning the best knots found",
@@ -350,8 +381,8 @@ def _finish(
         )
     return LinearSplineFit(
         knots=u.copy(), values=np.asarray(v, dtype=float), l1_error=err, iterations=it,
-        converged=converged, method=method, history_knots=hk, history_error=he, history_step=hs,
-        resnorm=float(np.sum(lines.jumps**2)), note=note,
+        converged=converged and not stopped, method=method, history_knots=hk, history_error=he,
+        history_step=hs, resnorm=float(np.sum(lines.jumps**2)), note=note, stopped=stopped,
     )
 
 
@@ -360,15 +391,67 @@ def _setup(f, a, b, n_interior, knots, df, d2f) -> tuple[Function, np.ndarray]:
     return F, start_knots(F.a, F.b, n_interior, knots)
 
 
+def _iteration_cap(max_iter: Any, method: str) -> int:
+    """``max_iter`` checked (a whole number >= 1), or the default of ``method``."""
+    return MAX_ITER[method] if max_iter is None else whole_number(max_iter, "max_iter", minimum=1)
+
+
+def ordered_step(u: np.ndarray, step: np.ndarray, fraction: float) -> tuple[np.ndarray, float]:
+    """A knot step that keeps the knots ordered: ``(du, alpha)``.
+
+    ``du`` is ``step`` (the interior knots' moves) padded with the fixed ends;
+    ``alpha <= 1`` is the largest step length with which no gap
+    :math:`h_i = u_{i+1} - u_i` shrinks by more than ``fraction`` of itself:
+    :math:`\\alpha = \\min(1, \\min_{\\Delta h_i < 0} f\\, h_i / (-\\Delta h_i))`.
+    """
+    du = np.concatenate([[0.0], step, [0.0]])
+    h, dh = np.diff(u), np.diff(du)
+    shrink = dh < 0
+    alpha = min(1.0, float(np.min(fraction * h[shrink] / -dh[shrink]))) if shrink.any() else 1.0
+    return du, alpha
+
+
+def check_xtol(xtol: Any) -> float:
+    """``xtol``, a relative knot move, checked: a finite number in ``[0, 0.5]``."""
+    return real_number(xtol, "xtol", minimum=0.0, maximum=0.5)
+
+
+class _Clock:
+    """The time budget of an iteration, with the duration of its last step as the reserve.
+
+    A step whose expected duration (twice the last one: the step, then the
+    final error) does not fit into what is left is not started.
+    """
+
+    def __init__(self, max_seconds: Any, progress: Any, what: str, budget: Optional[TimeBudget] = None):
+        self.budget = as_budget(max_seconds, progress, budget)
+        self.what = what
+        self.last = time.monotonic()
+        self.step = 0.0
+        self.reserve = 0.0  # seconds kept for the work after the loop
+
+    def stop(self, done: int) -> str:
+        """The ``stopped`` message if the next step does not fit, else ``""``."""
+        if self.budget.expired(reserve=2.0 * self.step + self.reserve):
+            return self.budget.stop_message(f"{done} {self.what}")
+        return ""
+
+    def tick(self, done: int, message: str) -> None:
+        """Report a finished step; its duration (the report included) is the next reserve."""
+        self.budget.report(done, None, message)
+        now = time.monotonic()
+        self.step, self.last = now - self.last, now
+
+
 def _convex_start(f, a, b, n_interior, knots, df, method: str, max_iter: Optional[int]):
     """The common start of the convex iterations: the function, start knots,
     iteration cap, the quarter-point lines and a history holding the start."""
     F, u = _setup(f, a, b, n_interior, knots, df, None)
     _require_convex(F, method)
-    cap = MAX_ITER[method] if max_iter is None else int(max_iter)
+    cap = _iteration_cap(max_iter, method)
     hist = _History()
     lines = quarter_lines(F, u)
-    hist.add(u, lines_error(F, u, lines, True), math.nan)
+    hist.add(u, lines_error(F, u, lines, True) if hist.records_error(u) else math.nan, math.nan)
     return F, u, cap, hist, lines
 
 
@@ -381,6 +464,9 @@ def ks_knots(
     df: Optional[Func] = None,
     xtol: float = XTOL,
     max_iter: Optional[int] = None,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
+    _budget: Optional[TimeBudget] = None,
 ) -> LinearSplineFit:
     """Optimal knots for strictly convex (or concave) ``f`` by Newton on (2.2.4).
 
@@ -413,9 +499,14 @@ def ks_knots(
     df : callable, optional
         ``f'`` (default: finite differences).
     xtol : float
-        Stop when the largest knot move is below ``xtol * (b - a)``.
+        Stop when the largest knot move is below ``xtol * (b - a)``; in ``[0, 0.5]``.
     max_iter : int, optional
-        Newton steps (default 100).
+        Newton steps, ``>= 1`` (default 100).
+    max_seconds : float, optional
+        Time budget: no step is started that would end past it; the best
+        knots so far are returned with ``stopped`` set (and a ``RuntimeWarning``).
+    progress : callable, optional
+        ``progress(iteration, None, message)`` after each step.
 
     Returns
     -------
@@ -434,12 +525,18 @@ def ks_knots(
     >>> [round(float(k), 6) for k in r.knots]
     [0.0, 0.383139, 0.706924, 1.0]
     """
+    xtol = check_xtol(xtol)
+    clock = _Clock(max_seconds, progress, "Newton steps", _budget)
     F, u, max_iter, hist, lines = _convex_start(f, a, b, n_interior, knots, df, "ks", max_iter)
     L = F.b - F.a
     converged = False
     it = 0
-    note = ""
+    note = stopped = ""
     for it in range(1, max_iter + 1):
+        stopped = clock.stop(it - 1)
+        if stopped:
+            it -= 1
+            break
         phi = lines.jumps
         nphi = float(np.linalg.norm(phi))
         step = None
@@ -450,10 +547,7 @@ def ks_knots(
                 step = None
         new = None
         if step is not None and np.all(np.isfinite(step)):
-            du = np.concatenate([[0.0], step, [0.0]])
-            h, dh = np.diff(u), np.diff(du)
-            shrink = dh < 0
-            alpha = min(1.0, float(np.min(0.9 * h[shrink] / -dh[shrink]))) if shrink.any() else 1.0
+            du, alpha = ordered_step(u, step, 0.9)
             for _ in range(40):
                 cand = u + alpha * du
                 cl = quarter_lines(F, cand)
@@ -470,11 +564,12 @@ def ks_knots(
             note = "Newton steps failed at times; Hamideh steps were taken"
         move = float(np.max(np.abs(new - u)))
         u, lines = new, lines_new
-        hist.add(u, lines_error(F, u, lines, True), move)
+        hist.add(u, lines_error(F, u, lines, True) if hist.records_error(u) else math.nan, move)
+        clock.tick(it, f"largest knot move {move:.3g}")
         if move <= xtol * L:
             converged = True
             break
-    return _finish(F, u, hist, it, converged, "ks", note=note)
+    return _finish(F, u, hist, it, converged, "ks", note=note, stopped=stopped)
 
 
 def hamideh_knots(
@@ -486,6 +581,9 @@ def hamideh_knots(
     xtol: float = XTOL,
     max_iter: Optional[int] = None,
     record_error: bool = True,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
+    _budget: Optional[TimeBudget] = None,
 ) -> LinearSplineFit:
     """Optimal knots for strictly convex (or concave) ``f`` by Hamideh's iteration (2.2.6).
 
@@ -504,22 +602,30 @@ def hamideh_knots(
     Parameters are those of :func:`ks_knots` (``max_iter`` default 20000);
     ``record_error=False`` skips computing ``E(u^k)`` at every step.
     """
+    xtol = check_xtol(xtol)
+    clock = _Clock(max_seconds, progress, "sweeps", _budget)
     F, u, max_iter, hist, lines = _convex_start(f, a, b, n_interior, knots, None, "hamideh", max_iter)
     L = F.b - F.a
     converged = False
     it = 0
     values = None
+    stopped = ""
     for it in range(1, max_iter + 1):
+        stopped = clock.stop(it - 1)
+        if stopped:
+            it -= 1
+            break
         new = _hamideh_update(lines, u, F.scale)
         move = float(np.max(np.abs(new - u)))
         values = _lines_at(lines, new)
         u = new
         lines = quarter_lines(F, u)
-        hist.add(u, lines_error(F, u, lines, True) if record_error else math.nan, move)
+        hist.add(u, lines_error(F, u, lines, True) if record_error and hist.records_error(u) else math.nan, move)
+        clock.tick(it, f"largest knot move {move:.3g}")
         if move <= xtol * L:
             converged = True
             break
-    return _finish(F, u, hist, it, converged, "hamideh", values=values)
+    return _finish(F, u, hist, it, converged, "hamideh", values=values, stopped=stopped)
 
 
 def _lines_at(lines: QuarterLines, u: np.ndarray) -> np.ndarray:
@@ -592,6 +698,9 @@ def nonconvex_knots(
     xtol: float = XTOL,
     max_iter: Optional[int] = None,
     accelerate: bool = True,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
+    _budget: Optional[TimeBudget] = None,
 ) -> LinearSplineFit:
     """Knots for any continuous ``f`` by the thesis's inflection rule (2.3).
 
@@ -635,17 +744,32 @@ def nonconvex_knots(
     Parameters are those of :func:`ks_knots`; ``d2f`` is ``f''`` (default:
     finite differences), ``df`` is ``f'`` (Newton and :func:`best_values`).
     """
+    xtol = check_xtol(xtol)
+    clock = _Clock(max_seconds, progress, "sweeps", _budget)
     F, u0 = _setup(f, a, b, n_interior, knots, df, d2f)
-    max_iter = MAX_ITER["nonconvex"] if max_iter is None else int(max_iter)
+    max_iter = _iteration_cap(max_iter, "nonconvex")
     L = F.b - F.a
     u = u0.copy()
     hist = _History()
     lines = quarter_lines(F, u)
-    hist.add(u, lines_error(F, u, lines, False), math.nan)
+    hist.add(u, lines_error(F, u, lines, False) if hist.records_error(u) else math.nan, math.nan)
+    # the best values on the start knots, first: their time is kept in reserve
+    # for the best values on the final knots
+    t0 = time.monotonic()
+    left = clock.budget.remaining() - clock.budget.reserve
+    share = None if not clock.budget.limited else TimeBudget(max(left, 0.0) / 4)
+    v0, e0 = best_values(F, u0, budget=share)
+    clock.reserve = time.monotonic() - t0
+    clock.last = time.monotonic()
     converged = False
     it = 0
+    stopped = ""
     labels_prev, stable = None, 0
     for it in range(1, max_iter + 1):
+        stopped = clock.stop(it - 1)
+        if stopped:
+            it -= 1
+            break
         new, labels = _nonconvex_update(F, lines, u, xtol * L)
         stable = stable + 1 if labels_prev is not None and np.array_equal(labels, labels_prev) else 0
         labels_prev = labels
@@ -654,17 +778,17 @@ def nonconvex_knots(
         move = float(np.max(np.abs(new - u)))
         u = new
         lines = quarter_lines(F, u)
-        hist.add(u, lines_error(F, u, lines, False), move)
+        hist.add(u, lines_error(F, u, lines, False) if hist.records_error(u) else math.nan, move)
+        clock.tick(it, f"largest knot move {move:.3g}")
         if move <= xtol * L:
             converged = True
             break
-    v, e = best_values(F, u)
-    v0, e0 = best_values(F, u0)
+    v, e = (v0, e0) if it == 0 else best_values(F, u, budget=clock.budget)
     note = ""
     if e0 < e:
         u, v = u0, v0
         note = "the inflection rule did not improve on the start knots; the start is returned"
-    return _finish(F, u, hist, it, converged, "nonconvex", values=v, note=note)
+    return _finish(F, u, hist, it, converged, "nonconvex", values=v, note=note, stopped=stopped)
 
 
 #: Rules of the inflection method, as labels per interior knot.
@@ -698,10 +822,7 @@ def _fixed_point_newton(F: Function, u: np.ndarray, labels: np.ndarray, tol: flo
             break
         if not np.all(np.isfinite(step)):
             break
-        du = np.concatenate([[0.0], step, [0.0]])
-        h, dh = np.diff(u), np.diff(du)
-        shrink = dh < 0
-        alpha = min(1.0, float(np.min(0.5 * h[shrink] / -dh[shrink]))) if shrink.any() else 1.0
+        du, alpha = ordered_step(u, step, 0.5)
         accepted = False
         for _try in range(30):
             cand = u + alpha * du
@@ -753,6 +874,13 @@ def asymptotic_l1_error(f: Func, a: float, b: float, n_pieces: int, d2f: Optiona
     F = Function(f, a, b, d2f=d2f)
     if n_pieces < 1:
         raise CurveError(f"need at least one piece, got {n_pieces}")
-    g = lambda x: float(np.abs(F.d2(np.array([x]))[0])) ** (1.0 / 3.0)  # noqa: E731
-    val, _ = quad(g, F.a, F.b, limit=400, epsrel=1e-11)
+    # adaptive Gauss-Legendre on the check grid's pieces (vectorised; |f''|^(1/3)
+    # is not smooth where f'' vanishes, which the adaptive rule resolves)
+    br = F.grid
+
+    def g(x: np.ndarray, k: np.ndarray) -> np.ndarray:
+        return np.abs(F.d2(x)) ** (1.0 / 3.0)
+
+    scale = float(np.max(np.abs(F.d2(br)))) ** (1.0 / 3.0)
+    val = float(np.sum(adaptive_abs_integral(g, br[:-1], br[1:], 1e-13 * max(scale, 1e-300))))
     return val**3 / (32.0 * n_pieces**2)

@@ -63,7 +63,7 @@ from numpy.polynomial.legendre import leggauss
 from scipy.interpolate import BSpline
 
 from . import filterbank as fb
-from .bspline import BSplineCurve, CurveError, uniform_knots
+from .bspline import BSplineCurve, CurveError, bounding_diagonal, magnitude_scale, require_finite, scale_back, uniform_knots
 from .checks import real_number, whole_number
 from .distance_estimate import estimate_parametric_distance
 
@@ -173,6 +173,7 @@ class Multiresolution:
     levels: dict[int, np.ndarray]
     details: dict[int, np.ndarray]
     domain: tuple[float, float] = (0.0, 1.0)
+    end_source: BSplineCurve | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False)
 
     # ----------------------------------------------------------- building
@@ -205,7 +206,12 @@ class Multiresolution:
         Notes
         -----
         The refit is the L2 projection keeping the end points and end tangents
-        exactly (thesis 4.5, 4.7); see :func:`to_uniform_level`.
+        exactly (thesis 4.5, 4.7); see :func:`to_uniform_level`.  The end
+        conditions of the levels (C1, C2) are then taken from ``curve`` itself
+        (``end_source``), not from the refit: its end derivatives are the
+        input's, not rounded through the refit's finest spans (a refit on
+        level ``n`` knows the end tangent only to ``2**n`` times the rounding
+        of its poles, and a C1 level ``j`` multiplies that by ``2**(n - j)``).
 
         Examples
         --------
@@ -222,7 +228,10 @@ class Multiresolution:
         if not isinstance(curve, BSplineCurve):
             raise CurveError(f"a multiresolution takes a BSplineCurve, got {type(curve).__name__}")
         fine, deviation = to_uniform_level(curve)
-        return RefitDecomposition(cls.from_curve(fine), fine, float(deviation))
+        mr = cls.from_curve(fine)
+        if fine is not curve:
+            mr.end_source = curve
+        return RefitDecomposition(mr, fine, float(deviation))
 
     @classmethod
     def from_curve(cls, curve: BSplineCurve, lowest: int = 0) -> "Multiresolution":
@@ -244,6 +253,9 @@ class Multiresolution:
         finest: int | None = None,
     ) -> "Multiresolution":
         C = np.array(poles, dtype=float)  # a writable copy (scipy 1.10 needs one)
+        if C.ndim != 2 or C.shape[1] not in (2, 3):
+            raise CurveError(f"poles must have shape (n, 2) or (n, 3), got {C.shape}")
+        require_finite(C, "the poles")
         n = fb.level_of_pole_count(C.shape[0]) if finest is None else finest
         if not (0 <= lowest <= n):
             raise CurveError(f"lowest level must be in 0..{n}, got {lowest}")
@@ -268,7 +280,14 @@ class Multiresolution:
         return C
 
     def end_derivatives(self, order: int) -> tuple[np.ndarray, np.ndarray]:
-        """Derivatives 0..order of the finest curve (on ``[0, 1]``) at both ends."""
+        """Derivatives 0..order at both ends (on ``[0, 1]``) that the end conditions keep:
+        those of ``end_source`` when it is set (the curve a refit was made of),
+        else of the finest curve."""
+        if self.end_source is not None:
+            src = self.end_source.reparametrized(0.0, 1.0)  # no power of a huge range to overflow
+            left = np.array([src(0.0, d) for d in range(order + 1)])
+            right = np.array([src(1.0, d) for d in range(order + 1)])
+            return left, right
         spl = BSpline.construct_fast(level_knots(self.finest), self.levels[self.finest], 3)
         left = np.array([spl(0.0, d) for d in range(order + 1)])
         right = np.array([spl(1.0, d) for d in range(order + 1)])
@@ -326,6 +345,7 @@ class Multiresolution:
         new = np.asarray(poles, dtype=float)
         if new.shape != self.levels[j].shape:
             raise CurveError(f"level {j} has poles of shape {self.levels[j].shape}, got {new.shape}")
+        require_finite(new, f"the new level-{j} poles")
         levels = {k: v for k, v in self.levels.items() if k < j}
         levels[j] = new
         for k in range(j + 1, self.finest + 1):
@@ -372,8 +392,7 @@ class RefitDecomposition:
 
 
 def _diag(c: BSplineCurve) -> float:
-    P = c.poles
-    return float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+    return bounding_diagonal(c.poles)
 
 
 def _project(curve: BSplineCurve, n: int) -> np.ndarray:
@@ -458,17 +477,28 @@ def to_uniform_level(
     else:
         first = max(2, math.ceil(math.log2(max(curve.n_poles, 4))))
         levels = list(range(first, min(fb.MAX_LEVEL, first + REFIT_EXTRA_LEVELS) + 1))
-    tol = rel_tol * max(_diag(curve), 1e-300)
+    rel = real_number(rel_tol, "refit tolerance", 0.0)
+    scale = magnitude_scale(curve.poles)  # exact: the refit of 2**k C is 2**k times that of C
+    unit = curve.scaled(1.0 / scale)
+    tol = rel * max(_diag(unit), 1e-300)
+    # projected from the start point: the projection reproduces constants only up to
+    # rounding that grows with the level, which would move a curve far from the
+    # origin (a line off its line) by that much times its distance from it
+    start, end = unit(dom[0]), unit(dom[1])
+    moved = BSplineCurve.construct_fast(unit.degree, unit.knots, unit.poles - start, unit.weights)
     best = None
     for n in levels:
-        poles = _project(curve, n)
+        poles = _project(moved, n) + start
+        poles[0], poles[-1] = start, end
         fit = BSplineCurve.construct_fast(3, uniform_knots(2**n, 3, *dom), poles)
-        dev = estimate_parametric_distance(fit, curve)
+        dev = estimate_parametric_distance(fit, unit)
         best = (fit, dev)
         if dev <= tol:
             break
     assert best is not None
-    return best
+    fit, dev = best
+    poles = scale_back(fit.poles, scale, "the refitted curve")
+    return BSplineCurve.construct_fast(3, fit.knots, poles), dev * scale
 
 
 def poles_to_curve(poles: np.ndarray, level: int, domain: Sequence[float] = (0.0, 1.0)) -> BSplineCurve:

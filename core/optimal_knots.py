@@ -48,6 +48,17 @@ The thesis states (2.5.1) with the constant :math:`(b - a)^2 / 2`; it holds,
 but :math:`1/8` is the sharp value (reached in the limit of a point load at
 the midpoint).
 
+Sizes and time
+--------------
+Every computation here has a time budget (``max_seconds``) and a ``progress``
+callback (:mod:`sketchwb_core.budget`): no step is started that would end past
+the budget, the best knots so far are returned with ``stopped`` saying so.
+Memory and work per step are linear in the number of knots (tridiagonal
+Jacobians, banded solves; the integrals in blocks), and sizes beyond
+:data:`MAX_KNOTS` or an estimated :data:`MEMORY_LIMIT` are refused up front
+(:func:`check_size`), as are runs whose final error alone is estimated above
+the budget (:func:`check_time`).
+
 References
 ----------
 L. Chieppa, thesis (Bari 2009), sections 2.2-2.5 and chapter 3.
@@ -57,23 +68,30 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 import warnings
 from dataclasses import dataclass
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
+from scipy import sparse
 from scipy.interpolate import BSpline
+from scipy.linalg import solveh_banded
 from scipy.optimize import least_squares
 
-from .bspline import BSplineCurve, CurveError, clamped_knots
+from .bspline import BSplineCurve, CurveError, clamped_knots, extreme_scale
+from .budget import BudgetExpired, Progress, TimeBudget
+from .checks import whole_number
 from .l1_error import adaptive_abs_integral, best_values, l1_error, quarter_lines
 from .l1_linear import (
     XTOL,
     LinearSplineFit,
     asymptotic_l1_error,
+    check_xtol,
     convexity,
     hamideh_knots,
     jump_jacobian,
+    ordered_step,
     ks_knots,
     nonconvex_knots,
     start_knots,
@@ -97,10 +115,126 @@ __all__ = [
     "asymptotic_l1_error",
     "best_values",
     "l1_error",
+    "check_size",
+    "check_time",
+    "MAX_KNOTS",
+    "MEMORY_LIMIT",
+    "BYTES_PER_KNOT",
+    "TIME_SAMPLE_PIECES",
+    "DENSE_KNOTS",
 ]
 
 Func = Callable[[np.ndarray], np.ndarray]
 METHODS = ("auto", "ks", "hamideh", "nonconvex")
+
+#: Most interior knots any of the optimal-knot computations accepts.
+MAX_KNOTS = 1_000_000
+#: Memory a computation may plan for (bytes): larger sizes are refused up front.
+MEMORY_LIMIT = 2 * 2**30
+#: Estimated memory per interior knot and coordinate (the arrays of one step,
+#: the history, the integrals in blocks of :data:`sketchwb_core.l1_error.BLOCK` pieces).
+BYTES_PER_KNOT = 1500
+#: Pieces on which :func:`check_time` measures the cost of the final L1 error
+#: (for runs with more pieces than that; smaller ones are not measured).
+TIME_SAMPLE_PIECES = 4096
+#: Up to this many interior knots :func:`curve_knots` uses a dense Jacobian (module doc).
+DENSE_KNOTS = 300
+#: Runs whose least work is estimated below this many seconds are never refused for time.
+_TIME_FLOOR = 1.0
+
+
+def _format_bytes(n: float) -> str:
+    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} bytes"
+
+
+def check_size(n_interior: int, dim: int = 1, what: str = "a function") -> int:
+    """Refuse a knot count whose estimated memory does not fit.
+
+    Parameters
+    ----------
+    n_interior : int
+        Interior knots asked for.
+    dim : int
+        Coordinates (1 for a function).
+    what : str
+        What is approximated, for the message.
+
+    Returns
+    -------
+    int
+        ``n_interior``.
+
+    Raises
+    ------
+    CurveError
+        When ``n_interior`` exceeds :data:`MAX_KNOTS`, or the estimate
+        ``BYTES_PER_KNOT * n_interior * dim`` (plus the dense Jacobian of
+        :func:`curve_knots` up to :data:`DENSE_KNOTS` knots) exceeds
+        :data:`MEMORY_LIMIT`; the message gives the estimate and the limits.
+
+    Examples
+    --------
+    >>> check_size(1000)
+    1000
+    >>> check_size(10**7)
+    Traceback (most recent call last):
+    ...
+    sketchwb_core.bspline.CurveError: 10000000 interior knots for a function need about 14 GiB of memory (an estimate); the limits are 1000000 knots and 2 GiB
+    """
+    n = int(n_interior)
+    mem = float(BYTES_PER_KNOT) * n * dim
+    if dim > 1 and n <= DENSE_KNOTS:
+        mem += 8.0 * (2 * dim + 3) * n * n
+    if n > MAX_KNOTS or mem > MEMORY_LIMIT:
+        raise CurveError(
+            f"{n} interior knots for {what} need about {_format_bytes(mem)} of memory (an estimate); "
+            f"the limits are {MAX_KNOTS} knots and {_format_bytes(MEMORY_LIMIT)}"
+        )
+    return n
+
+
+def check_time(funcs: Sequence[Function], knots: np.ndarray, budget: TimeBudget) -> None:
+    """Refuse a run whose final L1 error alone cannot fit into the time budget; else reserve its time.
+
+    The final error (:func:`~sketchwb_core.l1_error.l1_error`, or
+    :func:`curve_l1_error` for several coordinates) is computed on the first
+    :data:`TIME_SAMPLE_PIECES` pieces of the start knots and timed; its cost
+    times the number of pieces is the estimate.  Runs estimated below one
+    second are never refused; without a limit, or with no more pieces than
+    that sample, nothing is measured.  The
+    estimate becomes the budget's :attr:`~sketchwb_core.budget.TimeBudget.reserve`,
+    so the iterations stop in time for it.
+
+    Raises
+    ------
+    CurveError
+        With the estimate and the budget, when the estimate exceeds ``max_seconds``.
+    """
+    if not budget.limited or not funcs:
+        return
+    u = np.asarray(knots, dtype=float)
+    pieces = u.size - 1
+    if pieces <= TIME_SAMPLE_PIECES:
+        return
+    sub = u[: TIME_SAMPLE_PIECES + 1]
+    t0 = time.perf_counter()
+    if len(funcs) == 1:
+        l1_error(funcs[0], sub, quarter_lines(funcs[0], sub).joined_values())
+    else:
+        values = np.stack([quarter_lines(c, sub).joined_values() for c in funcs], axis=-1)
+        curve_l1_error(_VectorFunction(funcs), sub, values)
+    est = (time.perf_counter() - t0) * pieces / (sub.size - 1)
+    if est > max(float(budget.max_seconds), _TIME_FLOOR):
+        raise CurveError(
+            f"{pieces - 1} interior knots need about {est:.3g} s for the final L1 error alone (an estimate, "
+            f"timed on {sub.size - 1} of the {pieces} pieces), more than the time budget of "
+            f"{budget.max_seconds:g} s; use fewer knots or a larger budget"
+        )
+    budget.reserve = est
+
 
 
 def optimal_knots(
@@ -114,6 +248,8 @@ def optimal_knots(
     d2f: Optional[Func] = None,
     xtol: Optional[float] = None,
     max_iter: Optional[int] = None,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
 ) -> LinearSplineFit:
     """The L1-best continuous linear spline of ``f`` on ``[a, b]`` with free knots.
 
@@ -124,8 +260,8 @@ def optimal_knots(
     a, b : float
         The interval, ``a < b``.
     n_interior : int
-        ``N >= 1`` interior knots (``n = N + 1`` pieces); may be omitted when
-        ``knots`` is given.
+        ``1 <= N <=`` :data:`MAX_KNOTS` interior knots (``n = N + 1``
+        pieces); may be omitted when ``knots`` is given.
     method : {"auto", "ks", "hamideh", "nonconvex"}
         ``"ks"``: Newton on the Kioustelidis-Spyropoulos system (2.2.4);
         ``"hamideh"``: Hamideh's constructive iteration (2.2.6); both need a
@@ -137,9 +273,17 @@ def optimal_knots(
     df, d2f : callable, optional
         ``f'`` and ``f''`` (default: finite differences).
     xtol : float, optional
-        Stop when no knot moves more than ``xtol * (b - a)`` (default 1e-12).
+        Stop when no knot moves more than ``xtol * (b - a)``; in ``[0, 0.5]``
+        (default 1e-12).
     max_iter : int, optional
-        Iteration limit (defaults in :data:`sketchwb_core.l1_linear.MAX_ITER`).
+        Iteration limit, ``>= 1`` (defaults in :data:`sketchwb_core.l1_linear.MAX_ITER`).
+    max_seconds : float, optional
+        Time budget (seconds, ``>= 0``): no step is started that would end
+        past it, and the best knots so far are returned with ``stopped`` set
+        (and a ``RuntimeWarning``).  A run whose least work is estimated
+        above it is refused up front (:func:`check_time`).
+    progress : callable, optional
+        ``progress(iteration, None, message)`` after each step.
 
     Returns
     -------
@@ -151,9 +295,12 @@ def optimal_knots(
     Raises
     ------
     CurveError
-        ``a >= b``, ``N < 1``, bad start knots, ``f`` not finite on
-        ``[a, b]``, an unknown method, or a non-convex ``f`` with ``"ks"`` /
-        ``"hamideh"``.
+        ``a >= b`` or a non-finite end, ``N`` out of range or too large for
+        :data:`MEMORY_LIMIT` (:func:`check_size`) or the time budget
+        (:func:`check_time`), bad start knots, ``f`` not finite or unbounded
+        on ``[a, b]`` (a pole inside: ``tan(x)`` on ``[0, 3]``), an unknown
+        method, a bad ``xtol``, ``max_iter`` or ``max_seconds``, or a
+        non-convex ``f`` with ``"ks"`` / ``"hamideh"``.
 
     Notes
     -----
@@ -171,16 +318,31 @@ def optimal_knots(
     """
     if method not in METHODS:
         raise CurveError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    budget = TimeBudget(max_seconds, progress)
+    xtol = XTOL if xtol is None else check_xtol(xtol)
+    a, b = check_interval(a, b)
+    u0 = _start(a, b, n_interior, knots, 1, "a function")
     F = Function(f, a, b, df=df, d2f=d2f)
+    check_time([F], u0, budget)
     if method == "auto":
         sign, _ = convexity(F, F.a, F.b)
         method = "ks" if sign != 0 else "nonconvex"
-    kw: dict[str, Any] = {"xtol": XTOL if xtol is None else xtol, "max_iter": max_iter}
+    kw: dict[str, Any] = {"xtol": xtol, "max_iter": max_iter, "_budget": budget}
     if method == "ks":
         return ks_knots(F, F.a, F.b, n_interior, knots, df=df, **kw)
     if method == "hamideh":
         return hamideh_knots(F, F.a, F.b, n_interior, knots, **kw)
     return nonconvex_knots(F, F.a, F.b, n_interior, knots, d2f=d2f, df=df, **kw)
+
+
+def _start(a: float, b: float, n_interior: Any, knots: Any, dim: int, what: str) -> np.ndarray:
+    """The start knots (:func:`~sketchwb_core.l1_linear.start_knots`), the size checked
+    (:func:`check_size`) before any array of that size is made."""
+    if knots is None and n_interior is not None:
+        check_size(max(whole_number(n_interior, "the number of interior knots"), 0), dim, what)
+    u0 = start_knots(a, b, n_interior, knots)
+    check_size(u0.size - 2, dim, what)
+    return u0
 
 
 # ------------------------------------------------------------- plane curves
@@ -207,10 +369,12 @@ def _curve_components(
     if derivs is not None and len(derivs) != len(comps):
         raise CurveError(f"need one derivative per coordinate: {len(comps)} coordinates, {len(derivs)} derivatives")
     names = "xyz"
-    return [
-        Function(c, a, b, df=None if derivs is None else derivs[k], name=f"coordinate {names[k]}(t)")
-        for k, c in enumerate(comps)
-    ]
+    out = []
+    for k, c in enumerate(comps):
+        source = getattr(c, "source", None)
+        label = f"coordinate {names[k]}(t)" + (f" = {source}" if isinstance(source, str) and source else "")
+        out.append(Function(c, a, b, df=None if derivs is None else derivs[k], name=label, variable="t"))
+    return out
 
 
 class _VectorFunction:
@@ -255,6 +419,8 @@ def curve_knots(
     derivs: Optional[Sequence[Func]] = None,
     xtol: float = 1e-15,
     max_nfev: Optional[int] = None,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
 ) -> LinearSplineFit:
     """Optimal knots for a plane or space curve by nonlinear least squares (2.4.1).
 
@@ -265,15 +431,23 @@ def curve_knots(
     a, b : float
         Parameter interval.
     n_interior : int
-        ``N >= 1`` interior knots (may be omitted when ``knots`` is given).
+        ``1 <= N <=`` :data:`MAX_KNOTS` interior knots (may be omitted when
+        ``knots`` is given).
     knots : sequence of float, optional
         Interior start knots (default uniform).
     derivs : sequence of callables, optional
         The coordinates' derivatives (default: finite differences).
     xtol : float
-        ``ftol``, ``xtol`` and ``gtol`` of :func:`scipy.optimize.least_squares`.
+        Stopping tolerance in ``(0, 1)``: ``ftol``, ``xtol`` and ``gtol`` of
+        :func:`scipy.optimize.least_squares` (up to :data:`DENSE_KNOTS`
+        knots), the relative knot move of the banded solver (above).
     max_nfev : int, optional
-        Limit of residual evaluations (default ``200 * N``, at least 2000).
+        Limit of residual evaluations, ``>= 1`` (default ``200 * N``, at least 2000).
+    max_seconds : float, optional
+        Time budget: when it runs out, the best knots so far are returned,
+        with ``stopped`` saying so (and a ``RuntimeWarning``).
+    progress : callable, optional
+        ``progress(evaluations, None, message)`` after each iteration.
 
     Returns
     -------
@@ -286,15 +460,21 @@ def curve_knots(
     Raises
     ------
     CurveError
-        For a bad interval, ``N < 1``, bad start knots, coordinates that are
-        not callables (1 to 3 of them) or not finite, or a derivative count
-        that does not match.
+        For a bad interval, ``N`` out of range, bad start knots, coordinates
+        that are not callables (1 to 3 of them), not finite or unbounded, a
+        derivative count that does not match, a bad ``xtol``, ``max_nfev`` or
+        ``max_seconds``, or a size whose estimated memory exceeds
+        :data:`MEMORY_LIMIT`.
 
     Notes
     -----
     Thesis 2.4, eq. (2.4.1): the jumps of every coordinate, with the same
     knots, minimised together (module doc, *Plane curves*); the knots are
-    invariant under rotations and translations of the curve.
+    invariant under rotations and translations of the curve.  Up to
+    :data:`DENSE_KNOTS` interior knots the unknowns are softmax shares of the
+    interval (a dense Jacobian, :func:`scipy.optimize.least_squares`); above,
+    a Levenberg-Marquardt iteration on the knots themselves, whose normal
+    equations are pentadiagonal (memory and work per step linear in ``N``).
 
     Examples
     --------
@@ -302,14 +482,72 @@ def curve_knots(
     >>> r.values.shape
     (10, 2)
     """
+    budget = TimeBudget(max_seconds, progress)
     a, b = check_interval(a, b)
     comps = _curve_components(funcs, a, b, derivs)
-    u0 = start_knots(a, b, n_interior, knots)
+    u0 = _start(a, b, n_interior, knots, len(comps), "a curve")
+    check_time(comps, u0, budget)
+    return _curve_knots(comps, u0, xtol, max_nfev, budget, banded=None, stacklevel=3)
+
+
+def _curve_knots(
+    comps: Sequence[Function], u0: np.ndarray, xtol: Any, max_nfev: Any, budget: TimeBudget,
+    banded: Optional[bool], stacklevel: int = 3,
+) -> LinearSplineFit:
+    """:func:`curve_knots` on checked components and start knots.
+
+    ``banded=None`` chooses the solver by size (:data:`DENSE_KNOTS`); the
+    knot removal asks for the banded one (no dense factorisations).
+    """
+    tol = max(check_xtol(xtol), 2.3e-16)
+    n = u0.size - 1
+    nfev_limit = max(2000, 200 * (n - 1)) if max_nfev is None else whole_number(max_nfev, "max_nfev", minimum=1)
+    use_banded = (n - 1 > DENSE_KNOTS) if banded is None else bool(banded)
+    solve = _banded_lm if use_banded else _softmax_trf
+    u, nfev, converged, message = solve(comps, u0, tol, nfev_limit, budget)
+    stopped = ""
+    if message == _STOPPED:
+        stopped = budget.stop_message(f"{nfev} residual evaluations")
+    else:
+        u = _polish_stationary(comps, u)
+    values = np.stack([quarter_lines(c, u).joined_values() for c in comps], axis=-1)
+    vf = _VectorFunction(comps)
+    err = curve_l1_error(vf, u, values)
+    resnorm = float(sum(np.sum(quarter_lines(c, u).jumps ** 2) for c in comps))
+    r0 = float(sum(np.sum(quarter_lines(c, u0).jumps ** 2) for c in comps))
+    if stopped:
+        budget.warn(f"curve knots: {stopped}", stacklevel=stacklevel)
+    elif not converged:
+        warnings.warn(
+            f"curve knots: least squares stopped without convergence ({message}); returning the best knots",
+            RuntimeWarning,
+            stacklevel=stacklevel,
+        )
+    return LinearSplineFit(
+        knots=u, values=values, l1_error=err, iterations=int(nfev), converged=converged and not stopped,
+        method="curve-lsq", history_knots=np.array([u0, u]), history_error=np.array([r0, resnorm]),
+        history_step=np.array([math.nan, float(np.max(np.abs(u - u0)))]), resnorm=resnorm, stopped=stopped,
+    )
+
+
+#: The message of a solver stopped by the time budget.
+_STOPPED = "time budget"
+
+
+def _softmax_trf(comps, u0, tol, nfev_limit, budget):
+    """(2.4.1) by :func:`scipy.optimize.least_squares` on softmax shares of the interval.
+
+    Returns the knots, the residual evaluations, whether it converged and the
+    solver's message (:data:`_STOPPED` when the budget ran out: the knots are
+    then the best evaluated so far).
+    """
+    a, b = float(u0[0]), float(u0[-1])
     n = u0.size - 1
     L = b - a
     # z_k = 1 + log(h_k / h_n): the offset keeps z0 away from 0, where the
     # initial trust radius of least_squares (|| z0 ||) would vanish
     z0 = 1.0 + np.log(np.diff(u0)[:-1] / np.diff(u0)[-1])
+    best = {"cost": math.inf, "z": z0, "nfev": 0}
 
     def knots_of(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         w = np.concatenate([z - 1.0, [0.0]])
@@ -320,10 +558,20 @@ def curve_knots(
         return u, p
 
     def residual(z: np.ndarray) -> np.ndarray:
+        if best["nfev"] and budget.expired():
+            raise BudgetExpired
         u, _ = knots_of(z)
-        return np.concatenate([quarter_lines(c, u).jumps for c in comps])
+        r = np.concatenate([quarter_lines(c, u).jumps for c in comps])
+        cost = float(r @ r)
+        best["nfev"] += 1
+        if cost < best["cost"]:
+            best.update(cost=cost, z=np.array(z))
+        budget.report(best["nfev"], None, f"residual {best['cost']:.6g}")
+        return r
 
     def jacobian(z: np.ndarray) -> np.ndarray:
+        if budget.expired():
+            raise BudgetExpired
         u, p = knots_of(z)
         P = np.cumsum(p)[:-1]  # P_j for interior j = 1..n-1
         # du_j / dz_k = L p_k ([k <= j] - P_j), j, k = 1..n-1
@@ -331,33 +579,94 @@ def curve_knots(
         dudz = L * p[None, : n - 1] * ((K[None, :] <= K[:, None]).astype(float) - P[:, None])
         return np.vstack([_banded_times(jump_jacobian(c, quarter_lines(c, u)), dudz) for c in comps])
 
-    nfev_limit = max(2000, 200 * (n - 1)) if max_nfev is None else int(max_nfev)
-    tol = max(float(xtol), 2.3e-16)
-    if n == 1:  # pragma: no cover - start_knots always gives N >= 1
-        raise CurveError("need at least one interior knot")
-    sol = least_squares(
-        residual, z0, jac=jacobian, method="trf", xtol=tol, ftol=None, gtol=tol,
-        max_nfev=nfev_limit, x_scale="jac",
-    )
-    u, _ = knots_of(sol.x)
-    u = _polish_stationary(comps, u)
-    converged = bool(sol.status > 0)
-    values = np.stack([quarter_lines(c, u).joined_values() for c in comps], axis=-1)
-    vf = _VectorFunction(comps)
-    err = curve_l1_error(vf, u, values)
-    resnorm = float(sum(np.sum(quarter_lines(c, u).jumps ** 2) for c in comps))
-    r0 = float(np.sum(residual(z0) ** 2))
-    if not converged:
-        warnings.warn(
-            f"curve knots: least squares stopped without convergence ({sol.message}); returning the best knots",
-            RuntimeWarning,
-            stacklevel=2,
+    try:
+        sol = least_squares(
+            residual, z0, jac=jacobian, method="trf", xtol=tol, ftol=None, gtol=tol,
+            max_nfev=nfev_limit, x_scale="jac",
         )
-    return LinearSplineFit(
-        knots=u, values=values, l1_error=err, iterations=int(sol.nfev), converged=converged,
-        method="curve-lsq", history_knots=np.array([u0, u]), history_error=np.array([r0, resnorm]),
-        history_step=np.array([math.nan, float(np.max(np.abs(u - u0)))]), resnorm=resnorm,
-    )
+    except BudgetExpired:
+        return knots_of(best["z"])[0], best["nfev"], False, _STOPPED
+    return knots_of(sol.x)[0], int(sol.nfev), bool(sol.status > 0), str(sol.message)
+
+
+def _jump_state(comps: Sequence[Function], u: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The jumps of every coordinate (stacked) and their tridiagonal Jacobians (banded form)."""
+    rs, blocks = [], []
+    for c in comps:
+        lines = quarter_lines(c, u)
+        rs.append(lines.jumps)
+        blocks.append(jump_jacobian(c, lines))
+    return np.concatenate(rs), blocks
+
+
+def _normal_equations(blocks: list[np.ndarray], r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``J^T J`` in the upper banded form of :func:`scipy.linalg.solveh_banded` (two
+    super-diagonals) and ``J^T r``, for ``J`` the stacked tridiagonal blocks."""
+    m = blocks[0].shape[1]
+    ab = np.zeros((3, m))
+    g = np.zeros(m)
+    for k, B in enumerate(blocks):
+        T = sparse.diags([B[2, :-1], B[1], B[0, 1:]], [-1, 0, 1], format="csr")
+        G = (T.T @ T).tocsr()
+        for off in range(min(2, m - 1) + 1):
+            ab[2 - off, off:] += G.diagonal(off)
+        g += T.T @ r[k * m : (k + 1) * m]
+    return ab, g
+
+
+def _banded_lm(comps, u0, tol, nfev_limit, budget):
+    """(2.4.1) by Levenberg-Marquardt on the interior knots, with banded normal equations.
+
+    A step solves :math:`(J^T J + \\lambda\\, \\mathrm{diag}(J^T J))\\, \\delta = -J^T r`
+    (pentadiagonal: every jump depends on three knots), is shortened so that
+    no gap between knots shrinks by more than half (the knots stay ordered),
+    and is kept if it lowers the sum of squares; ``lambda`` falls after a kept
+    step and grows after a refused one.  Converged when a kept step moves no
+    knot more than ``tol * (b - a)``, when the residual vanishes, or when no
+    step can lower it any more.  Returns as :func:`_softmax_trf`.
+    """
+    L = float(u0[-1] - u0[0])
+    u = np.array(u0, dtype=float)
+    r, blocks = _jump_state(comps, u)
+    cost = float(r @ r)
+    nfev = 1
+    lam = 1e-3
+    tiny = np.finfo(float).tiny
+    while True:
+        if cost <= 1e-300:
+            return u, nfev, True, "the jumps vanish"
+        if nfev >= nfev_limit:
+            return u, nfev, False, f"{nfev_limit} residual evaluations"
+        if budget.expired():
+            return u, nfev, False, _STOPPED
+        ab, g = _normal_equations(blocks, r)
+        diag = np.maximum(ab[2], 1e-12 * max(float(ab[2].max()), tiny))
+        while True:
+            A = ab.copy()
+            A[2] = A[2] + lam * diag
+            try:
+                step = solveh_banded(A, -g, check_finite=False)
+            except (np.linalg.LinAlgError, ValueError):
+                step = None
+            if step is not None and np.all(np.isfinite(step)):
+                du, alpha = ordered_step(u, step, 0.5)
+                cand = u + alpha * du
+                rc, bc = _jump_state(comps, cand)
+                nfev += 1
+                cc = float(rc @ rc)
+                if cc < cost:
+                    move = float(np.max(np.abs(cand - u)))
+                    u, r, blocks, cost = cand, rc, bc, cc
+                    lam = max(lam / 3.0, 1e-12)
+                    budget.report(nfev, None, f"residual {cost:.6g}")
+                    if move <= tol * L:
+                        return u, nfev, True, "the knots stopped moving"
+                    break
+            lam *= 4.0
+            if lam > 1e16:
+                return u, nfev, True, "no step lowers the residual"
+            if nfev >= nfev_limit or budget.expired():
+                break
 
 
 def _banded_times(ab: np.ndarray, M: np.ndarray) -> np.ndarray:
@@ -452,6 +761,11 @@ class CubicFit:
     def knots(self) -> np.ndarray:
         return self.second_derivative.knots
 
+    @property
+    def stopped(self) -> str:
+        """Empty, or why the knot placement ended early (the time budget)."""
+        return self.second_derivative.stopped
+
     def to_dict(self) -> dict:
         return {
             "knots": self.knots.tolist(),
@@ -460,6 +774,7 @@ class CubicFit:
             "second_derivative_l1_error": float(self.second_derivative.l1_error),
             "iterations": int(self.second_derivative.iterations),
             "converged": bool(self.second_derivative.converged),
+            "stopped": self.stopped or None,
             "curve": self.curve.to_dict(),
         }
 
@@ -491,6 +806,9 @@ def optimal_cubic(
     n_interior: Optional[int] = None,
     knots: Optional[Sequence[float]] = None,
     xtol: float = 1e-15,
+    max_nfev: Optional[int] = None,
+    max_seconds: Optional[float] = None,
+    progress: Optional[Progress] = None,
 ) -> CubicFit:
     """A cubic B-spline approximation of ``curve`` with ``N`` optimal interior knots (2.5).
 
@@ -499,11 +817,19 @@ def optimal_cubic(
     curve : BSplineCurve
         A non-rational cubic (plane or space).
     n_interior : int
-        ``N >= 1`` new interior knots (may be omitted when ``knots`` is given).
+        ``1 <= N <=`` :data:`MAX_KNOTS` new interior knots (may be omitted
+        when ``knots`` is given).
     knots : sequence of float, optional
         Interior start knots for ``C''`` (default uniform on the curve's domain).
     xtol : float
         Tolerance of the knot placement (:func:`curve_knots`).
+    max_nfev : int, optional
+        Residual evaluations of the knot placement (:func:`curve_knots`).
+    max_seconds : float, optional
+        Time budget of the knot placement; when it runs out the best knots
+        so far are used, and ``stopped`` says so.
+    progress : callable, optional
+        As :func:`curve_knots`.
 
     Returns
     -------
@@ -533,22 +859,42 @@ def optimal_cubic(
     >>> fit.curve.degree, fit.l1_error <= fit.bound
     (3, True)
     """
+    budget = TimeBudget(max_seconds, progress)
+    return _optimal_cubic(curve, n_interior, knots, xtol, max_nfev, budget, banded=None, timed=True)
+
+
+def _cubic_input(curve: Any) -> BSplineCurve:
     if not isinstance(curve, BSplineCurve):
         raise CurveError(f"optimal_cubic needs a BSplineCurve, got {type(curve).__name__}")
     crv = curve.require_polynomial("optimal knots")
     if crv.degree != 3:
         raise CurveError(f"optimal knots for B-splines work on cubic curves (2.5); this one has degree {crv.degree}")
+    return crv
+
+
+def _optimal_cubic(curve, n_interior, knots, xtol, max_nfev, budget: TimeBudget, banded: Optional[bool],
+                   timed: bool = False) -> CubicFit:
+    """:func:`optimal_cubic` with a shared budget and a choice of solver (:func:`_curve_knots`)."""
+    crv = _cubic_input(curve)
+    sc = extreme_scale(crv)
+    if sc != 1.0:
+        fit = _optimal_cubic(crv.scaled(1.0 / sc), n_interior, knots, xtol, max_nfev, budget, banded, timed)
+        sd = fit.second_derivative
+        sd = dataclasses.replace(sd, values=sd.values * sc, l1_error=sd.l1_error * sc, resnorm=sd.resnorm * sc * sc)
+        return CubicFit(fit.curve.scaled(sc), sd, fit.l1_error * sc, fit.bound * sc)
     a, b = crv.domain
     D2 = crv.derivative(2)
     D3 = _linear_slopes(D2)
     d = crv.dim
     comps = [(lambda t, k=k: D2(t)[..., k]) for k in range(d)]
     ders = [(lambda t, k=k: D3(t)[..., k]) for k in range(d)]
-    fit = curve_knots(comps, a, b, n_interior, knots, derivs=ders, xtol=xtol)
+    cc = _curve_components(comps, a, b, ders)
+    u0 = _start(a, b, n_interior, knots, d, "a B-spline")
+    if timed:
+        check_time(cc, u0, budget)
+    fit = _curve_knots(cc, u0, xtol, max_nfev, budget, banded=banded, stacklevel=4)
     # (2.4.1) minimises the jumps, not the error; C'' of a wild curve can send
     # it to a worse configuration than the start.  Keep the better of the two.
-    u0 = fit.history_knots[0]
-    cc = _curve_components(comps, a, b, ders)
     v0 = np.stack([quarter_lines(c, u0).joined_values() for c in cc], axis=-1)
     e0 = curve_l1_error(_VectorFunction(cc), u0, v0)
     if e0 < fit.l1_error:
@@ -609,7 +955,9 @@ class OptimalRemoval:
 POLE_RULES = ("best", "integrate", "lsq", "minimax")
 
 
-def optimal_removal(curve: BSplineCurve, knot: float) -> Optional[OptimalRemoval]:
+def optimal_removal(
+    curve: BSplineCurve, knot: float, max_nfev: Optional[int] = None, max_seconds: Optional[float] = None
+) -> Optional[OptimalRemoval]:
     """Steps 1-4 of the thesis's optimal knot removal (2.6) for one knot.
 
     1. ``C''`` of the cubic (2.6.1), a continuous linear spline; 2. the knot
@@ -631,6 +979,11 @@ def optimal_removal(curve: BSplineCurve, knot: float) -> Optional[OptimalRemoval
         A non-rational cubic with simple interior knots.
     knot : float
         One of its interior knots (matched to ``1e-12`` of the domain length).
+    max_nfev : int, optional
+        Residual evaluations of the knot placement (step 3; default as
+        :func:`curve_knots`).  Started from the knots of ``C''``, it needs few.
+    max_seconds : float, optional
+        Time budget of step 3: the best knots so far are used when it runs out.
 
     Returns
     -------
@@ -641,9 +994,11 @@ def optimal_removal(curve: BSplineCurve, knot: float) -> Optional[OptimalRemoval
     Notes
     -----
     Thesis 2.6, "optimal knot removal", with 2.4.1 for the knots and 2.5 for
-    the double integration.  :func:`remove_knot_optimal` chooses the poles on
-    these knots; :func:`sketchwb_core.knot_removal.remove_knots` uses it as
-    its ``"optimal"`` step.
+    the double integration.  Step 3 uses the banded Levenberg-Marquardt
+    solver of :func:`curve_knots` at any size (no dense factorisation).
+    :func:`remove_knot_optimal` chooses the poles on these knots;
+    :func:`sketchwb_core.knot_removal.remove_knots` uses it as its
+    ``"optimal"`` step.
 
     Examples
     --------
@@ -674,7 +1029,8 @@ def optimal_removal(curve: BSplineCurve, knot: float) -> Optional[OptimalRemoval
         values = np.stack([quarter_lines(c, u).joined_values() for c in comps], axis=-1)
         S = integrate_twice(u, values, crv(a), crv(b))
     else:
-        S = optimal_cubic(crv, knots=rest).curve
+        budget = TimeBudget(max_seconds)
+        S = _optimal_cubic(crv, None, rest, 1e-15, max_nfev, budget, banded=True).curve
     return OptimalRemoval(knots=np.array(S.knots), integrated=S)
 
 

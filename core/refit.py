@@ -23,7 +23,9 @@ errors of successive removals do not add up), with its end conditions kept.
   over the positions of the interior knots (variable projection).
 
 :class:`Refitter` holds the quadrature of one original curve and does all
-three for many knot vectors; :class:`DeviationChecker` is the fast sampled
+three for many knot vectors (the normal equations of a B-spline fit are a band
+matrix: assembled row by row and solved by a banded Cholesky factorisation,
+linear in the number of poles); :class:`DeviationChecker` is the fast sampled
 distance knot removal ranks its candidates by (the final result is measured
 by :func:`sketchwb_core.distance_certified.certified_deviation`).
 
@@ -38,11 +40,15 @@ W. Tiller, *The NURBS Book* (1997), 9.4.
 
 from __future__ import annotations
 
+import math
+import warnings
 from functools import lru_cache
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
+from scipy import sparse
 from scipy.interpolate import BSpline
+from scipy.linalg import solveh_banded
 from scipy.optimize import least_squares
 from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
@@ -63,7 +69,6 @@ __all__ = [
     "MINIMAX_ITERATIONS",
     "MINIMAX_SAMPLES",
     "MINIMAX_RTOL",
-    "MINIMAX_DENSE",
 ]
 
 #: Function evaluations (not counting the finite-difference Jacobian) when moving knots.
@@ -75,8 +80,6 @@ MINIMAX_ITERATIONS = 60
 MINIMAX_SAMPLES = 12
 #: The minimax refit stops once its best maximum is within this factor of Lawson's lower bound.
 MINIMAX_RTOL = 0.01
-#: Up to this many poles the minimax refit works with dense matrices.
-MINIMAX_DENSE = 400
 #: End conditions by name: the highest end derivative kept.
 END_ORDERS = {"C0": 0, "C1": 1}
 
@@ -145,18 +148,11 @@ class Refitter:
         if n < 2 * (r + 1):
             return None
         x, w, Y = self.nodes_for(t) if nodes is None else nodes
-        A = BSpline.design_matrix(np.array(x), t, p).toarray()
-        fixed = _end_poles(t, p, r, *self.ends)
-        idx_f = np.r_[0 : r + 1, n - r - 1 : n]
-        free = np.ones(n, bool)
-        free[idx_f] = False
+        A = _Design(np.array(x), t, p)
         P = np.zeros((n, Y.shape[1]))
-        P[idx_f] = fixed
-        if np.any(free):
-            Af = A[:, free]
-            rhs = Y - A[:, ~free] @ P[~free]
-            G = Af.T @ (w[:, None] * Af)
-            P[free] = np.linalg.solve(G, Af.T @ (w[:, None] * rhs))
+        P[_fixed_index(n, r)] = _end_poles(t, p, r, *self.ends)
+        if n > 2 * (r + 1):
+            P[r + 1 : n - r - 1] = A.solve(w, Y - A @ P, r + 1, n - r - 1)
         return BSplineCurve.construct_fast(p, t, P)
 
     def minimax(self, knots: np.ndarray, iterations: int = MINIMAX_ITERATIONS) -> BSplineCurve | None:
@@ -172,33 +168,25 @@ class Refitter:
         s = np.linspace(0.0, 1.0, MINIMAX_SAMPLES + 1)[:-1]
         x = np.concatenate([(br[:-1, None] + np.diff(br)[:, None] * s[None, :]).ravel(), br[-1:]])
         Y = self.C(x)
-        A = BSpline.design_matrix(np.array(x), t, p).tocsc()
-        dense = n <= MINIMAX_DENSE  # small systems: dense products beat sparse overheads
-        if dense:
-            A = A.toarray()
-        idx_f = np.r_[0 : r + 1, n - r - 1 : n]
-        free = np.ones(n, bool)
-        free[idx_f] = False
+        A = _Design(np.array(x), t, p)
         P = np.zeros((n, Y.shape[1]))
-        P[idx_f] = _end_poles(t, p, r, *self.ends)
-        if not np.any(free):
+        P[_fixed_index(n, r)] = _end_poles(t, p, r, *self.ends)
+        if n == 2 * (r + 1):
             return BSplineCurve.construct_fast(p, t, P)
-        Af = A[:, np.nonzero(free)[0]]
-        rhs = Y - A[:, idx_f] @ P[idx_f]
+        lo, hi = r + 1, n - r - 1
+        rhs = Y - A @ P
         w = np.full(x.size, 1.0 / x.size)
         best, best_P = np.inf, None
+        Q = np.zeros_like(P)
         for _ in range(max(1, int(iterations))):
-            B = np.asarray(Af.T @ (w[:, None] * rhs))
             try:
-                if dense:
-                    Pf = np.linalg.solve(Af.T @ (w[:, None] * Af), B)
-                else:
-                    Pf = spsolve((Af.T @ Af.multiply(w[:, None])).tocsc(), B).reshape(B.shape)
-            except np.linalg.LinAlgError:
+                Pf = A.solve(w, rhs, lo, hi)
+            except (np.linalg.LinAlgError, CurveError):
                 break
             if not np.all(np.isfinite(Pf)):
                 break
-            res = np.linalg.norm(rhs - Af @ Pf, axis=1)
+            Q[lo:hi] = Pf
+            res = np.linalg.norm(rhs - A @ Q, axis=1)
             top = float(res.max())
             if top < best:
                 best, best_P = top, Pf
@@ -212,7 +200,7 @@ class Refitter:
             w /= total
         if best_P is None:
             return None
-        P[free] = best_P
+        P[r + 1 : n - r - 1] = best_P
         return BSplineCurve.construct_fast(p, t, P)
 
     def move(self, knots: np.ndarray, max_nfev: int | None = None) -> BSplineCurve | None:
@@ -220,6 +208,8 @@ class Refitter:
         residual (:func:`move_knots`); multiplicities kept."""
         p = self.p
         a, b = self.a, self.b
+        if np.size(knots) - p - 1 < 2 * (self.r + 1):
+            return None  # too few poles for the end conditions (as :meth:`fit`)
         vals, mults = np.unique(knots[p + 1 : -p - 1], return_counts=True)
         if vals.size == 0:
             return self.fit(knots)
@@ -241,7 +231,12 @@ class Refitter:
             t = knots_of(z)
             if np.any(np.diff(np.unique(t)) <= 1e-12 * (b - a)):
                 return np.full(x.size * Y.shape[1], 1e3 * (np.abs(Y).max() + 1.0))
-            d = self.fit(t, (x, w, Y))
+            try:
+                d = self.fit(t, (x, w, Y))
+            except CurveError:
+                d = None
+            if d is None:
+                return np.full(x.size * Y.shape[1], 1e3 * (np.abs(Y).max() + 1.0))
             return ((d(x) - Y) * sw).ravel()
 
         try:
@@ -265,6 +260,89 @@ def _gauss(breaks: np.ndarray, q: int) -> tuple[np.ndarray, np.ndarray]:
     x = ((a + b) / 2 + (b - a) / 2 * g[None, :]).ravel()
     w = ((b - a) / 2 * gw[None, :]).ravel()
     return x, w
+
+
+def _fixed_index(n: int, r: int) -> np.ndarray:
+    """Indices of the end poles fixed by the end derivatives ``0..r``."""
+    return np.r_[0 : r + 1, n - r - 1 : n]
+
+
+class _Design:
+    """A B-spline design matrix ``A[k, j] = N_{j,p}(x_k)``: its ``p + 1`` values per row.
+
+    Row ``k`` is non-zero in the columns ``j0[k] .. j0[k] + p`` only, so
+    ``A^T W A`` is a band matrix with ``p`` diagonals on each side; it is
+    assembled by sums over the rows (:func:`numpy.bincount`) and solved by a
+    banded Cholesky factorisation: ``O(m p^2)`` work for ``m`` rows, whatever
+    the number of poles.
+    """
+
+    def __init__(self, x: np.ndarray, t: np.ndarray, p: int):
+        A = BSpline.design_matrix(x, t, p).tocsr()
+        self.p, self.m, self.n = p, A.shape[0], A.shape[1]
+        k = np.arange(p + 1)
+        counts = np.diff(A.indptr)
+        idx = A.indices.reshape(-1, p + 1) if np.all(counts == p + 1) else None
+        if idx is None or np.any(idx != idx[:, :1] + k[None, :]):
+            # not the usual layout: spread the rows out (each has at most p + 1 entries in a run)
+            D = A.toarray() if self.n * self.m <= 4_000_000 else None
+            if D is None:
+                raise CurveError("the refit's B-spline design matrix has an unexpected layout")
+            j0 = np.clip(np.argmax(D != 0, axis=1), 0, self.n - p - 1)
+            self.j0 = j0
+            self.V = D[np.arange(self.m)[:, None], j0[:, None] + k[None, :]]
+        else:
+            self.j0 = idx[:, 0].astype(np.intp)
+            self.V = A.data.reshape(-1, p + 1).astype(float)
+
+    def __matmul__(self, P: np.ndarray) -> np.ndarray:
+        out = np.zeros((self.m, P.shape[1]))
+        for k in range(self.p + 1):
+            out += self.V[:, k, None] * P[self.j0 + k]
+        return out
+
+    def solve(self, w: np.ndarray, rhs: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        """The weighted least-squares poles ``lo..hi-1`` (the others zero) for ``rhs``.
+
+        Raises
+        ------
+        CurveError
+            When the normal equations are singular (no finite solution).
+        """
+        p, n, j0, V = self.p, self.n, self.j0, self.V
+        band = np.zeros((p + 1, n))  # band[off, j] = G[j, j + off]
+        for off in range(p + 1):
+            for k in range(p + 1 - off):
+                band[off] += np.bincount(j0 + k, weights=w * V[:, k] * V[:, k + off], minlength=n)[:n]
+        B = np.zeros((n, rhs.shape[1]))
+        for k in range(p + 1):
+            wv = w * V[:, k]
+            for d in range(rhs.shape[1]):
+                B[:, d] += np.bincount(j0 + k, weights=wv * rhs[:, d], minlength=n)[:n]
+        size = hi - lo
+        bw = min(p, size - 1)
+        ab = np.zeros((bw + 1, size))
+        for off in range(bw + 1):
+            ab[bw - off, off:] = band[off, lo : hi - off]
+        B = B[lo:hi]
+        try:
+            X = solveh_banded(ab, B, check_finite=False)
+            if np.all(np.isfinite(X)):
+                return X
+        except (np.linalg.LinAlgError, ValueError):
+            pass
+        # not positive definite (poles without samples): a sparse solve with a tiny ridge
+        diags = [ab[bw - off, off:] for off in range(bw + 1)]
+        G = sparse.diags(diags + diags[1:], list(range(bw + 1)) + [-o for o in range(1, bw + 1)], format="csc")
+        ridge = 1e-12 * max(float(np.max(np.abs(ab[bw]))), 1e-300)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            X = spsolve((G + ridge * sparse.identity(size, format="csc")).tocsc(), B)
+        X = np.asarray(X, dtype=float).reshape(B.shape)
+        if not np.all(np.isfinite(X)):
+            raise CurveError("the normal equations of the refit are singular (knot spans too uneven "
+                             "or too few samples on some spans for a least-squares refit)")
+        return X
 
 
 def _end_poles(t: np.ndarray, p: int, r: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -486,6 +564,7 @@ class DeviationChecker:
         s2 = np.linspace(0.0, 1.0, 4 * per + 1)[:-1]
         self.u_dense = np.concatenate([(br[:-1, None] + np.diff(br)[:, None] * s2[None, :]).ravel(), br[-1:]])
         self._tree = None
+        self._seen: dict[int, tuple[BSplineCurve, float, float]] = {}
 
     def parametric(self, d: BSplineCurve) -> float:
         """The largest distance at equal parameters over the samples."""
@@ -514,11 +593,24 @@ class DeviationChecker:
 
     def deviation(self, d: BSplineCurve, tol: float | None) -> float:
         """With ``tol``: the parametric distance where it is within ``tol``, else
-        the smaller of it and the geometric one; without: the smaller of the two."""
-        par = self.parametric(d)
+        the smaller of it and the geometric one; without: the smaller of the two.
+
+        The values of the last few curves are kept (curves are immutable), so
+        asking again about the same curve costs nothing.
+        """
+        seen = self._seen.get(id(d))
+        if seen is not None and seen[0] is d:
+            par, geo = seen[1], seen[2]
+        else:
+            par, geo = self.parametric(d), math.nan
+        if math.isnan(geo) and not (tol is not None and par <= tol):
+            geo = self.geometric(d)
+        if len(self._seen) >= 16:
+            self._seen.clear()
+        self._seen[id(d)] = (d, par, geo)
         if tol is not None and par <= tol:
             return par
-        return min(par, self.geometric(d))
+        return min(par, geo)
 
     def closest(self, curves: list[BSplineCurve]) -> BSplineCurve | None:
         """The curve with the smallest :meth:`deviation` (no tolerance: the

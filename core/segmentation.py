@@ -81,6 +81,16 @@ Defined results (documented behaviour)
 --------------------------------------
 * A straight stroke: no points (the turning excess and, on an exact line, the
   distance graph are zero); not an error.
+* A curve that is a single point (all poles equal,
+  :meth:`~sketchwb_core.bspline.BSplineCurve.is_point`): no points, a zero
+  graph, ``info["degenerate"]`` says why; not an error.  (Its refit is
+  rounding noise around the point, in which any rule would find "corners".)
+* Any magnitude: the curve is divided by a power of two before the analysis
+  (exact; every measure used is invariant under scaling), so curves at
+  ``1e200`` give the same points as at 1.
+* Thresholds are finite numbers ``>= 0``, fractions of the normalised graph's
+  maximum (thesis) or of a half turn (multiscale); one above 1 proposes no
+  point.
 * A closed stroke (start = end): treated as an open curve whose ends meet;
   the closing point is an end, never proposed; a corner there is not interior.
 * One wild sample (a spike): :func:`segment_stroke` drops a single sample that
@@ -124,9 +134,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .bspline import BSplineCurve, CurveError
+from .bspline import BSplineCurve, CurveError, magnitude_scale, row_norms
 from .checks import real_number
-from .fitting import DEFAULT_MAX_LEVEL, DUPLICATE_REL_TOL, chord_parameters, fit_stroke
+from .fitting import DEFAULT_MAX_LEVEL, distinct_steps, chord_parameters, finest_well_posed_level, fit_stroke
 from .multires import Multiresolution
 from .smoothing import tremor_filter
 
@@ -311,17 +321,18 @@ def plane_coordinates(curve: BSplineCurve, rel_tol: float = PLANE_REL_TOL) -> BS
     """
     if curve.dim == 2:
         return curve
-    P = np.asarray(curve.poles, dtype=float)
+    scale = magnitude_scale(curve.poles)  # exact; the SVD then squares no huge number
+    P = np.asarray(curve.poles, dtype=float) / scale
     centre = P.mean(axis=0)
     _, _, vt = np.linalg.svd(P - centre, full_matrices=True)
     off = float(np.abs((P - centre) @ vt[2]).max())
     extent = float(np.ptp(P, axis=0).max()) or 1.0
     if off > rel_tol * extent:
         raise CurveError(
-            f"segmentation works on plane curves; this curve leaves its best plane by {off:.3g} "
+            f"segmentation works on plane curves; this curve leaves its best plane by {off * scale:.3g} "
             f"({off / extent:.2g} of its size)"
         )
-    return BSplineCurve(curve.degree, curve.knots, np.array((P - centre) @ vt[:2].T), curve.weights)
+    return BSplineCurve(curve.degree, curve.knots, np.array((P - centre) @ vt[:2].T) * scale, curve.weights)
 
 
 def _grid(curve: BSplineCurve, n: int = GRAPH_SAMPLES) -> np.ndarray:
@@ -330,7 +341,7 @@ def _grid(curve: BSplineCurve, n: int = GRAPH_SAMPLES) -> np.ndarray:
 
 
 def _length(X: np.ndarray) -> np.ndarray:
-    return np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    return np.r_[0.0, np.cumsum(row_norms(np.diff(X, axis=0)))]
 
 
 def curvature_sign_changes(curve: BSplineCurve, n: int = GRAPH_SAMPLES, length: float | None = None) -> int:
@@ -340,11 +351,13 @@ def curvature_sign_changes(curve: BSplineCurve, n: int = GRAPH_SAMPLES, length: 
     samples with :math:`|K|\\,\\ell <` :data:`CURVATURE_ZERO` (:math:`\\ell` the
     curve's length, or ``length`` if given) have no sign and are skipped.
     """
-    u = _grid(curve, n)
-    d1, d2 = curve(u, 1), curve(u, 2)
+    scale = magnitude_scale(curve.poles)  # exact; K of C / s is s K, and |K| l is unchanged
+    unit = curve.scaled(1.0 / scale)
+    u = _grid(unit, n)
+    d1, d2 = unit(u, 1), unit(u, 2)
     speed = np.linalg.norm(d1, axis=1)
     cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    ell = float(_length(curve(u))[-1]) if length is None else float(length)
+    ell = float(_length(unit(u))[-1]) if length is None else float(length) / scale
     with np.errstate(divide="ignore", invalid="ignore"):
         k = np.where(speed > 0, cross / speed**3, 0.0)
     sgn = np.sign(k[np.abs(k) * ell >= CURVATURE_ZERO])
@@ -509,9 +522,10 @@ def segment(
     method : {"multiscale", "thesis"}
         See the module doc.
     threshold : float, optional
-        Overrides the method's threshold: the thesis's ``tr`` on the
-        normalised graph, or the multiscale turning excess as a fraction of a
-        half turn (0.222 = 40 degrees by default).
+        Overrides the method's threshold, a finite number ``>= 0`` (above 1
+        nothing is proposed): the thesis's ``tr`` on the normalised graph, or
+        the multiscale turning excess as a fraction of a half turn (0.222 =
+        40 degrees by default).
     speed : (params, relative speed), optional
         Pen speed relative to its median at curve parameters (from
         :func:`relative_speed`), for the multiscale speed cue.
@@ -526,7 +540,8 @@ def segment(
     ------
     CurveError
         For a curve that is not plane or is rational, an unknown method, a
-        threshold that is not a finite number >= 0.
+        threshold that is not a finite number ``>= 0``.  A curve that is
+        a single point is not an error: it has no feature points (module doc).
 
     Notes
     -----
@@ -556,7 +571,11 @@ def segment(
         raise CurveError(f"unknown segmentation method {method!r}; choose one of {', '.join(METHODS)}")
     if threshold is not None:
         thr = real_number(threshold, "threshold", minimum=0)
-    dec = Multiresolution.of_curve(curve.require_polynomial("segmentation"))
+    crv = curve.require_polynomial("segmentation")
+    if crv.is_point():
+        return _point_segmentation(curve, name, None if threshold is None else thr, info)
+    scale = magnitude_scale(crv.poles)  # exact: every measure below is scale-invariant
+    dec = Multiresolution.of_curve(crv.scaled(1.0 / scale))
     fine, mr = dec.refit, dec.multires
     u = _grid(fine)
     c = curvature_sign_changes(fine)
@@ -576,7 +595,7 @@ def segment(
         idx, E = _multiscale(fine, u, 180.0 * applied, speed)
         strength = E / math.pi
     params = u[np.asarray(idx, dtype=int)]
-    pts = curve(params) if params.size else np.zeros((0, 2))
+    pts = curve(params) if params.size else np.zeros((0, curve.dim))
     return Segmentation(
         method=name,
         curve=curve,
@@ -590,6 +609,28 @@ def segment(
         graph_threshold=float(tr_graph),
         strength=strength,
         info=dict(info or {}),
+    )
+
+
+def _point_segmentation(curve: BSplineCurve, name: str, threshold: float | None, info: dict | None) -> Segmentation:
+    """The result for a curve that is one point: no feature points, a zero graph."""
+    u = _grid(curve)
+    applied = (1.0 if name == "thesis" else CORNER_TURN / 180.0) if threshold is None else threshold
+    facts = dict(info or {})
+    facts["degenerate"] = "the curve is a single point (all its poles are equal): it has no feature points"
+    return Segmentation(
+        method=name,
+        curve=curve,
+        params=np.zeros(0),
+        points=np.zeros((0, curve.dim)),
+        threshold=float(applied),
+        baseline_level=0,
+        curvature_changes=0,
+        graph_params=u,
+        graph=np.zeros(u.size),
+        graph_threshold=float(applied) if name == "thesis" else 1.0,
+        strength=None if name == "thesis" else np.zeros(u.size),
+        info=facts,
     )
 
 
@@ -607,12 +648,13 @@ def drop_spikes(points: np.ndarray) -> np.ndarray:
     keep = np.ones(X.shape[0], dtype=bool)
     if X.shape[0] < 5:
         return keep
-    step = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    X = X / magnitude_scale(X)  # exact; the comparisons below are scale-invariant
+    step = row_norms(np.diff(X, axis=0))
     med = float(np.median(step))
     if med <= 0:
         return keep
     back, fwd = step[:-1], step[1:]
-    skip = np.linalg.norm(X[2:] - X[:-2], axis=1)
+    skip = row_norms(X[2:] - X[:-2])
     near = np.minimum(back, fwd)
     wild = (near > SPIKE_FACTOR * med) & (near > SPIKE_FACTOR * skip)
     keep[1:-1] = ~wild
@@ -643,11 +685,12 @@ def stroke_level(points: np.ndarray) -> int:
     shorter than the largest gap between samples (else the fit rings where
     the pen moved fast): :math:`\\min(\\lfloor\\log_2(N/2)\\rfloor,
     \\lfloor\\log_2(1/\\max_k \\Delta u_k)\\rfloor)`, at most
-    :data:`SEGMENT_MAX_LEVEL`."""
+    :data:`SEGMENT_MAX_LEVEL` and at most the finest well-posed level of the
+    fit (:func:`sketchwb_core.fitting.finest_well_posed_level`)."""
     N = points.shape[0]
     gap = float(np.max(np.diff(chord_parameters(points))))
     j = min(math.floor(math.log2(max(N / 2.0, 1.0))), math.floor(math.log2(1.0 / gap)))
-    return int(min(max(j, 0), SEGMENT_MAX_LEVEL, DEFAULT_MAX_LEVEL))
+    return int(min(max(j, 0), SEGMENT_MAX_LEVEL, DEFAULT_MAX_LEVEL, max(finest_well_posed_level(N), 0)))
 
 
 def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int, int]:
@@ -670,9 +713,7 @@ def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int,
     if X.shape[0] == 0:
         raise CurveError("no points given")
     # the same repeat rule as sketchwb_core.fitting.clean_points, keeping the times aligned
-    extent = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
-    step = np.linalg.norm(np.diff(X, axis=0), axis=1)
-    keep = np.r_[True, step > DUPLICATE_REL_TOL * extent]
+    keep = np.r_[True, distinct_steps(X)]
     dup = int(X.shape[0] - keep.sum())
     X = X[keep]
     T = T[keep] if T is not None else None
@@ -681,8 +722,7 @@ def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int,
     X = X[spikes]
     T = T[spikes] if T is not None else None
     if nspk:  # removing a spike can leave a repeat behind
-        step = np.linalg.norm(np.diff(X, axis=0), axis=1)
-        keep = np.r_[True, step > DUPLICATE_REL_TOL * extent]
+        keep = np.r_[True, distinct_steps(X)]
         dup += int(X.shape[0] - keep.sum())
         X = X[keep]
         T = T[keep] if T is not None else None
@@ -706,7 +746,18 @@ def segment_stroke(
     its discrepancy rule) and segmented by :func:`segment`.  Pen times, if
     given (one per point), feed the multiscale speed cue; times that are not
     finite or go backwards are left out (``info["speed_cue"]`` is then False).
+
+    Ranges, checked before any work: ``level`` a whole number from 0 to the
+    finest well-posed level of the cleaned samples
+    (:func:`sketchwb_core.fitting.finest_well_posed_level`), ``filter_strength``
+    a finite number in ``[0, level]``, ``threshold`` as in :func:`segment`.
     """
+    if str(method).strip().lower() not in METHODS:
+        raise CurveError(f"unknown segmentation method {method!r}; choose one of {', '.join(METHODS)}")
+    if threshold is not None:
+        real_number(threshold, "threshold", minimum=0)
+    if filter_strength is not None:
+        real_number(filter_strength, "filter strength", minimum=0)
     X, T, dup, nspk = _clean(points, times)
     if X.shape[0] < 4:
         raise CurveError(f"a stroke needs at least 4 distinct points, got {X.shape[0]}")

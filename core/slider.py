@@ -18,7 +18,10 @@ from .bspline import BSplineCurve
 from .checks import real_number, whole_number
 from .multires import Multiresolution, parse_continuity, poles_to_curve
 
-__all__ = ["LevelSlider"]
+__all__ = ["LevelSlider", "MAX_DISPLAY_POINTS"]
+
+#: The most display points a slider keeps per level (a display, not an integration).
+MAX_DISPLAY_POINTS = 1_000_000
 
 
 class LevelSlider:
@@ -29,13 +32,14 @@ class LevelSlider:
     mr : Multiresolution
         The decomposed curve.
     n_points : int
-        Number of display points, equally spaced in the parameter.
+        Number of display points, equally spaced in the parameter: a whole
+        number in ``[2,`` :data:`MAX_DISPLAY_POINTS` ``]``.
     continuity : {"none", "C0", "C1", "C2"}
         End conditions (thesis 4.7).
     """
 
     def __init__(self, mr: Multiresolution, n_points: int = 1000, continuity: str = "none"):
-        n = whole_number(n_points, "the number of display points", minimum=2)
+        n = whole_number(n_points, "the number of display points", 2, MAX_DISPLAY_POINTS)
         self.mr = mr
         self.continuity = parse_continuity(continuity)
         self.u = np.linspace(0.0, 1.0, n)
@@ -49,7 +53,8 @@ class LevelSlider:
         return pts
 
     def points(self, level: float) -> np.ndarray:
-        """Display points ``(n_points, d)`` of the curve at the real ``level``."""
+        """Display points ``(n_points, d)`` of the curve at the real ``level``
+        (a finite number in ``[lowest, finest]``)."""
         L = real_number(level, "level", self.mr.lowest, self.mr.finest)
         j = math.floor(L)
         t = L - j

@@ -66,7 +66,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import filterbank as fb
-from .bspline import BSplineCurve, CurveError, uniform_knots
+from .bspline import BSplineCurve, CurveError, bounding_diagonal, require_finite, row_norms, uniform_knots
 from .checks import real_number, whole_number
 from .distance_estimate import estimate_parametric_distance
 from .knot_insertion import from_homogeneous, homogeneous, insert_knot
@@ -178,8 +178,7 @@ def split_curve(curve: BSplineCurve, params: Sequence[float]) -> list[BSplineCur
 
 
 def _extent(segments: Sequence[BSplineCurve]) -> float:
-    P = np.vstack([s.poles for s in segments])
-    return float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+    return bounding_diagonal(np.vstack([s.poles for s in segments]))
 
 
 def _check_chain(segments: Sequence[BSplineCurve]) -> list[BSplineCurve]:
@@ -194,7 +193,7 @@ def _check_chain(segments: Sequence[BSplineCurve]) -> list[BSplineCurve]:
         a, b = segs[i], segs[i + 1]
         if a.dim != b.dim:
             raise CurveError(f"segments {i} and {i + 1} have different dimensions")
-        gap = float(np.linalg.norm(a(a.domain[1]) - b(b.domain[0])))
+        gap = float(row_norms((a(a.domain[1]) - b(b.domain[0]))[None, :])[0])
         if gap > tol:
             raise CurveError(f"segments {i} and {i + 1} do not meet: their join points are {gap:.3g} apart")
         if abs(a.domain[1] - b.domain[0]) > MIN_SEPARATION * max(1.0, abs(a.domain[1])):
@@ -369,7 +368,7 @@ def smooth_segment(
     poles = np.array(poles)
     poles[0], poles[-1] = left[0], right[0]
     a, b = seg.domain
-    new = BSplineCurve.construct_fast(3, uniform_knots(2**k, 3, a, b), poles)
+    new = BSplineCurve.construct_fast(3, uniform_knots(2**k, 3, a, b), require_finite(poles, "the smoothed segment"))
     out = list(segs)
     out[i] = new
     return SegmentSmoothing(

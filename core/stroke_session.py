@@ -59,7 +59,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import filterbank as fb
-from .bspline import BSplineCurve, CurveError, uniform_knots
+from .bspline import BSplineCurve, CurveError, row_norms, uniform_knots
 from .checks import real_number
 from .multires import Multiresolution, constrain_ends
 from .segmentation import Segmentation, segment_stroke
@@ -107,14 +107,21 @@ def close_points(points: Any, rel_tol: float = CLOSE_REL_TOL, ramp: float = CLOS
     / (\\rho \\ell), 0, 1)`, :math:`\\rho` = ``ramp``: the last sample lands on
     the first, the first :math:`1 - \\rho` of the stroke is untouched, and no
     hook is added.  Otherwise the points come back unchanged.
+
+    ``rel_tol`` is a finite number in ``[0, 1]`` (the gap is never longer
+    than the stroke), ``ramp`` one in ``(0, 1]``.
     """
+    rel_tol = real_number(rel_tol, "the closing tolerance", 0.0, 1.0)
+    ramp = real_number(ramp, "the closing ramp", 0.0, 1.0)
+    if ramp == 0.0:
+        raise CurveError("the closing ramp must be a finite number in (0, 1], got 0")
     X = np.array(points, dtype=float)
     if X.ndim != 2 or X.shape[0] < 2:
         return X, False
-    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    s = np.r_[0.0, np.cumsum(row_norms(np.diff(X, axis=0)))]
     ell = float(s[-1])
     gap = X[0] - X[-1]
-    g = float(np.linalg.norm(gap))
+    g = float(row_norms(gap[None, :])[0])
     if ell <= 0 or g > rel_tol * ell:
         return X, False
     if g == 0.0:
@@ -169,7 +176,10 @@ class StrokeModel:
     pressure : array_like (N,), optional
         Pen pressure, kept with the stroke (not used by the numerics).
     close_tol : float
-        See :func:`close_points`; 0 disables closing.
+        See :func:`close_points`, in ``[0, 1]``; 0 disables closing.
+    **segment_options
+        Passed to :func:`sketchwb_core.segmentation.segment_stroke` (method,
+        threshold, level, filter strength; checked there).
     """
 
     def __init__(self, points: Any, times: Any = None, pressure: Any = None, close_tol: float = CLOSE_REL_TOL,
@@ -177,6 +187,7 @@ class StrokeModel:
         X = np.array(points, dtype=float)
         if X.ndim != 2 or X.shape[1] != 2:
             raise CurveError(f"a stroke takes plane points, shape (N, 2); got {X.shape}")
+        close_tol = real_number(close_tol, "close_tol", 0.0, 1.0)
         self.raw = X
         self.times = None if times is None else np.array(times, dtype=float).ravel()
         self.pressure = None if pressure is None else np.array(pressure, dtype=float).ravel()
@@ -192,7 +203,7 @@ class StrokeModel:
         #: ``{"start"|"end": (other StrokeModel, "start"|"end")}``: ends snapped onto earlier strokes.
         self.links: dict[str, tuple["StrokeModel", str]] = {}
         #: Length of the recorded polyline.
-        self.length = float(np.sum(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+        self.length = float(np.sum(row_norms(np.diff(X, axis=0))))
 
     def end_point(self, end: str) -> np.ndarray:
         """The stroke's first (``"start"``) or last (``"end"``) point: its curve's end pole,
@@ -390,7 +401,9 @@ class SketchSession:
         least ``snap_min`` (the GUI passes a few screen pixels).  An end is free
         when no stroke of the current state is joined to it.  Strokes drawn one
         after another around a shape thus make one closed profile.
-        A stroke that cannot be analysed raises CurveError and adds nothing."""
+        A stroke that cannot be analysed raises CurveError and adds nothing;
+        ``snap_min`` is a finite distance >= 0."""
+        snap_min = real_number(snap_min, "snap_min", 0.0)
         model = StrokeModel(points, times, pressure, **self.stroke_options)
         if not model.closed and self.n_strokes:
             taken = set()
@@ -400,7 +413,7 @@ class SketchSession:
                     if (id(m), e) in taken:
                         continue
                     tol = max(SNAP_REL_TOL * max(model.length, m.length), float(snap_min))
-                    d = float(np.linalg.norm(m.end_point(e) - model.end_point(end)))
+                    d = float(row_norms((m.end_point(e) - model.end_point(end))[None, :])[0])
                     if d <= tol and (best is None or d < best[0]):
                         best = (d, m, e)
                 if best is not None:
@@ -480,9 +493,13 @@ class SketchSession:
         self._set(k, new)
 
     def coarser(self, stroke: int, segment: int | None = None, step: float = LEVEL_STEP) -> None:
+        """The level ``step`` (a finite number >= 0) lower, clipped at 0."""
+        step = real_number(step, "the level step", 0.0)
         self.set_level(stroke, segment, self.level(stroke, segment) - step)
 
     def finer(self, stroke: int, segment: int | None = None, step: float = LEVEL_STEP) -> None:
+        """The level ``step`` (a finite number >= 0) higher, clipped at the finest."""
+        step = real_number(step, "the level step", 0.0)
         self.set_level(stroke, segment, self.level(stroke, segment) + step)
 
     def set_continuity(self, stroke: int, segment: int | None, continuity: str) -> None:

@@ -53,6 +53,7 @@ L. Chieppa, thesis (2009), 2.6 "Standard knot removal".
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,6 +91,9 @@ class RemovalStep:
         Bound of :math:`\\max_u \\lVert C(u) - \\tilde C(u) \\rVert`: the pole change
         :math:`\\lVert P_k - \\tilde P_k \\rVert` after re-insertion (converted to
         Euclidean space with ``(1 + |P|max) / wmin`` for rational curves).
+        ``inf`` (and ``check`` too) when the formulas give no valid curve: on a
+        rational curve a new weight would be zero or negative; ``curve`` then
+        holds NaN poles and must not be used.
     changed_pole : int
         Index ``k`` of the changed pole on the old knots; ``-1`` if none.
     support : tuple of float
@@ -222,6 +226,11 @@ def _remove_once(p: int, t: np.ndarray, pw: np.ndarray, u: float, r: int, s: int
     return np.delete(t, r), q, check
 
 
+def _valid_poles(q: np.ndarray, rational: bool) -> bool:
+    """Finite (homogeneous) poles, with positive weights for a rational curve."""
+    return bool(np.all(np.isfinite(q)) and (not rational or np.all(q[:, -1] > 0)))
+
+
 def removal_step(curve: BSplineCurve, u) -> RemovalStep:
     """Remove one copy of the interior knot ``u`` by A5.8's formulas, whatever the error.
 
@@ -237,7 +246,9 @@ def removal_step(curve: BSplineCurve, u) -> RemovalStep:
     RemovalStep
         The curve with one pole less, A5.8's check, the bound
         :attr:`RemovalStep.bound` of the deviation
-        :math:`\\max_u \\lVert C - \\tilde C \\rVert`, the changed pole and its support.
+        :math:`\\max_u \\lVert C - \\tilde C \\rVert`, the changed pole and its support;
+        an infinite bound when no valid curve results (a rational curve whose
+        new weights would not all be positive).
 
     Raises
     ------
@@ -263,6 +274,12 @@ def removal_step(curve: BSplineCurve, u) -> RemovalStep:
     pw = homogeneous(curve)
     rational = curve.weights is not None
     t2, q, check = _remove_once(p, t, pw, u, r, s)
+    if not _valid_poles(q, rational):
+        # the equations have no NURBS solution: a weight would be zero or negative
+        # (or the homogeneous poles overflowed); the step is not a removal
+        nan = np.full_like(q, np.nan)
+        return RemovalStep(BSplineCurve.construct_fast(p, t2, nan[:, :-1] if rational else nan),
+                           u, math.inf, math.inf, -1, curve.domain)
     new = from_homogeneous(p, t2, q, rational)
     # Bound by re-insertion: the new curve on the old knots differs in one pole.
     t3, back = insert_once(p, t2, q, u)
@@ -369,7 +386,9 @@ def remove_knot(curve: BSplineCurve, u, num: int = 1, tol: float | None = None) 
     ------
     CurveError
         When ``u`` is not an interior knot, ``num`` is not a whole number in
-        ``[0, multiplicity]``, or ``tol`` is negative or not finite.
+        ``[0, multiplicity]``, ``tol`` is negative or not finite, or (without
+        ``tol``) when a removal from a rational curve would make a weight zero
+        or negative.
 
     Notes
     -----
@@ -395,8 +414,13 @@ def remove_knot(curve: BSplineCurve, u, num: int = 1, tol: float | None = None) 
     out, steps, total = curve, [], 0.0
     for _ in range(num):
         st = removal_step(out, u)
-        if check_tol is not None and st.check > check_tol:
+        if check_tol is not None and not st.check <= check_tol:
             break
+        if not math.isfinite(st.bound):
+            raise CurveError(
+                f"removing knot {u:g} from this rational curve would make a weight zero or negative; "
+                "give a tolerance or use another knot"
+            )
         steps.append(st)
         total += st.bound
         out = st.curve
@@ -465,7 +489,7 @@ def remove_knots_bounded(curve: BSplineCurve, tol: float, end_order: int = 0) ->
             lo, hi = st.support
             spans = (breaks[:-1] < hi) & (breaks[1:] > lo)
             new = err[spans] + st.bound
-            if new.size and new.max() > tol:
+            if not math.isfinite(st.bound) or (new.size and new.max() > tol):
                 continue
             err[spans] = new
             worst = max(worst, float(new.max()) if new.size else 0.0)

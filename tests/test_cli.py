@@ -43,8 +43,8 @@ def test_fit_then_smooth(tmp_path, capsys):
 def test_smooth_refits_a_non_uniform_curve(tmp_path, capsys):
     c = BSplineCurve(3, [0, 0, 0, 0, 0.2, 0.7, 2, 2, 2, 2], [[0, 0], [1, 2], [2, -1], [3, 3], [4, 0], [5, 1]])
     (tmp_path / "c.json").write_text(c.to_json())
-    assert main(["smooth", str(tmp_path / "c.json"), "--level", "3", "--continuity", "C0",
-                 "-o", str(tmp_path / "o.json"), "--json"]) == 0
+    assert main(["smooth", str(tmp_path / "c.json"), "--level", "3", "--continuity", "C0", "--allow-more-poles",
+                 "-o", str(tmp_path / "o.json"), "--json"]) == 0  # 6 poles in, 11 out: asked for
     s = json.loads(capsys.readouterr().out)
     assert 0 < s["refit_deviation"] < 1e-5 and s["finest_level"] >= 3
     out = read_curve(tmp_path / "o.json")

@@ -214,3 +214,62 @@ def test_report_quick_reproduces_chapter_3(tmp_path):
     assert float(last_ks[2]) == pytest.approx(u[1], abs=1e-6) and float(last_ks[3]) == pytest.approx(u[2], abs=1e-6)
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert len(pngs) >= 9 and "fig3_5_spiral.png" in pngs and "fig3_8_rotation.png" in pngs
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--function", "tan(x)", "--interval", "0", "3", "--knots", "4"],
+         r"tan\(x\) is unbounded near x = 1.5708 in \[0, 3\]"),
+        (["--curve", "t", "1/(t - 0.5)", "--interval", "0", "1", "--knots", "4"],
+         r"coordinate y\(t\) = 1/\(t - 0.5\) is (unbounded near|not finite).* t = 0.5"),
+        (["--function", "x**2", "--interval", "0", "1", "--knots", "100000000"],
+         r"100000000 interior knots .* need about .* GiB of memory .*the limits are 1000000 knots"),
+        (["--curve", "t", "t**2", "--interval", "0", "1", "--knots", "100000000"], r"GiB of memory"),
+        (["--function", "x**2", "--interval", "0", "1", "--knots", "3", "--xtol", "1"],
+         r"--xtol must be a finite number in \[0, 0.5\]"),
+        (["--function", "x**2", "--interval", "0", "1", "--knots", "3", "--xtol", "nan"], r"--xtol must be"),
+        (["--function", "x**2", "--interval", "0", "1", "--knots", "3", "--max-iter", "0"], r"--max-iter must be"),
+        (["--function", "x**2", "--interval", "0", "1e400", "--knots", "3"], r"interval must be finite"),
+    ],
+)
+def test_ranges_and_unbounded_functions_are_refused(capsys, argv, match):
+    import re
+
+    code, out, err = run(capsys, "optimal-knots", *argv)
+    assert code == 2 and out == "" and err.startswith("sketchwb: error: ") and err.count("\n") == 1
+    assert re.search(match, err), err
+
+
+@pytest.mark.parametrize("value", ["0", "-3", "nan", "x"])
+def test_max_seconds_range_is_checked(capsys, value):
+    with pytest.raises(SystemExit) as err:
+        main(["optimal-knots", "--function", "x**2", "--interval", "0", "1", "--knots", "2", "--max-seconds", value])
+    assert err.value.code == 2 and "--max-seconds" in capsys.readouterr().err
+
+
+def test_time_budget_reports_the_best_knots_so_far(capsys):
+    code, out, err = run(capsys, "optimal-knots", "--function", "exp(x)", "--interval", "0", "1", "--knots", "40",
+                         "--method", "hamideh", "--xtol", "0", "--max-seconds", "0.001", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["converged"] is False and d["stopped"].startswith("time budget of 0.001 s reached after")
+    assert len(d["knots"]) == 42 and np.all(np.diff(d["knots"]) > 0)
+    assert "sketchwb: warning: hamideh: time budget of 0.001 s" in err
+    # the error reported is that of the spline reported
+    f, u, v = np.exp, np.array(d["knots"]), np.array(d["values"])
+    e = sum(quad(lambda x: abs(f(x) - np.interp(x, u, v)), lo, hi, limit=200, epsabs=1e-14)[0]
+            for lo, hi in zip(u[:-1], u[1:]))
+    assert d["l1_error"] == pytest.approx(e, rel=1e-6)
+
+
+def test_converged_runs_say_so(capsys):
+    d = run_json(capsys, "optimal-knots", "--function", "x**3 + x**2", "--interval", "0", "1", "--knots", "2")
+    assert d["converged"] is True and d["stopped"] is None
+
+
+def test_help_documents_the_budget(capsys):
+    with pytest.raises(SystemExit):
+        main(["optimal-knots", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--max-seconds S" in text and "default 120" in text and "1 <= N <= 1000000" in text

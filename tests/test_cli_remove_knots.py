@@ -91,3 +91,73 @@ def test_bad_arguments(tmp_path, capsys, args, match):
 def test_missing_file(tmp_path, capsys):
     assert main(["remove-knots", str(tmp_path / "none.json"), "--count", "1", "-o", str(tmp_path / "o.json")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def rational_curve():
+    """A valid NURBS one of whose Tiller removals would make a weight zero."""
+    t = [0, 0, 0, 0, 0.25, 0.5, 0.75, 1, 1, 1, 1]
+    P = [[3, 3], [-3, -2], [-2, -2], [1, -1], [0, -2], [3, 1], [1, -3]]
+    return BSplineCurve(3, t, P, [0.25, 2, 0.5, 2, 2, 0.25, 0.5])
+
+
+def test_rational_curve_loses_two_knots(tmp_path, capsys):
+    c = rational_curve()
+    (tmp_path / "c.json").write_text(c.to_json())
+    out = tmp_path / "o.json"
+    assert main(["remove-knots", str(tmp_path / "c.json"), "--count", "2", "-o", str(out), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    r = read_curve(out)
+    assert r.n_poles == s["poles_after"] == c.n_poles - 2 and np.all(r.weights > 0)
+    assert np.all(np.isfinite(r(np.linspace(0, 1, 10001))))
+    assert s["max_deviation"] >= brute_hausdorff(c, r) - 1e-3
+
+
+@pytest.mark.parametrize(
+    "value, match",
+    [("0", "finite number of seconds > 0"), ("-1", "finite number of seconds > 0"),
+     ("nan", "finite number of seconds > 0"), ("inf", "finite number of seconds > 0"),
+     ("soon", "takes a number of seconds")],
+)
+def test_max_seconds_range_is_checked(tmp_path, capsys, value, match):
+    (tmp_path / "c.json").write_text(make_curve().to_json())
+    out = tmp_path / "o.json"
+    with pytest.raises(SystemExit) as err:
+        main(["remove-knots", str(tmp_path / "c.json"), "--count", "1", "--max-seconds", value, "-o", str(out)])
+    assert err.value.code == 2 and match in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_time_budget_writes_the_best_curve_so_far(tmp_path, capsys):
+    import re
+
+    c = make_curve(2, n=300)
+    (tmp_path / "c.json").write_text(c.to_json())
+    out = tmp_path / "o.json"
+    code = main(["remove-knots", str(tmp_path / "c.json"), "--count", "50", "--max-seconds", "0.001",
+                 "-o", str(out), "--json"])
+    cap = capsys.readouterr()
+    assert code == 0
+    s = json.loads(cap.out)
+    m = re.fullmatch(r"time budget of 0.001 s reached after (\d+) of 50 removals", s["stopped"])
+    assert m, s["stopped"]
+    r = read_curve(out)
+    assert r.n_poles == s["poles_after"] == c.n_poles - int(m.group(1))
+    assert "sketchwb: warning: knot removal: time budget of 0.001 s" in cap.err
+    assert s["max_deviation"] >= brute_hausdorff(c, r) - 2e-4
+
+
+def test_progress_goes_to_standard_error(tmp_path, capsys):
+    (tmp_path / "c.json").write_text(make_curve().to_json())
+    out = tmp_path / "o.json"
+    assert main(["remove-knots", str(tmp_path / "c.json"), "--count", "3", "--method", "standard", "--progress",
+                 "-o", str(out), "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["stopped"] is None
+    assert "sketchwb remove-knots: 3/3 knots removed" in cap.err
+
+
+def test_help_documents_the_budget(capsys):
+    with pytest.raises(SystemExit):
+        main(["remove-knots", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--max-seconds S" in text and "default 120" in text and "--progress" in text

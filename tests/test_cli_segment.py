@@ -1,7 +1,11 @@
 """``sketchwb segment``: output form, agreement with the API, JSON lines, plot, errors."""
 
+import contextlib
 import json
+import os
+import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -92,13 +96,15 @@ def test_jsonl_one_object_a_line_in_order(tmp_path, capsys):
         strokes.append((c.points * 100, c.times))
     f = tmp_path / "s.jsonl"
     _write_jsonl(f, strokes)
-    code, out, _ = run(capsys, "segment", "--jsonl", f)
+    code, out, err = run(capsys, "segment", "--jsonl", f)
     lines = out.strip().splitlines()
     assert code == 0 and len(lines) == 4
-    for line, (X, t) in zip(lines, strokes):
+    for k, (line, (X, t)) in enumerate(zip(lines, strokes)):
         d = json.loads(line)
-        assert set(d) == KEYS
+        assert set(d) == KEYS | {"line", "id"}
+        assert d["line"] == k + 1 and d["id"] == f"sx/c{k}/{k}"
         assert d["params"] == pytest.approx(segment_stroke(X, t).params.tolist(), abs=1e-12)
+    assert err.strip() == "sketchwb segment: 4 strokes, 0 errors"
 
 
 def test_jsonl_bad_stroke_keeps_its_place_and_fails(tmp_path, capsys):
@@ -109,9 +115,152 @@ def test_jsonl_bad_stroke_keeps_its_place_and_fails(tmp_path, capsys):
     code, out, err = run(capsys, "segment", "--jsonl", f)
     lines = [json.loads(x) for x in out.strip().splitlines()]
     assert code == 2 and len(lines) == 3
-    assert lines[1]["line"] == 2 and "at least 4 distinct points" in lines[1]["error"]
-    assert lines[0] == lines[2] and "params" in lines[0]
-    assert "1 of 3 strokes" in err
+    assert lines[1] == {"line": 2, "id": "sx/c1/1", "error": lines[1]["error"]}
+    assert "at least 4 distinct points" in lines[1]["error"]
+    assert lines[0]["params"] == lines[2]["params"] and [d["line"] for d in lines] == [1, 2, 3]
+    assert err == "sketchwb: error: 3 strokes, 1 error (file line 2)\n"
+
+
+def _stroke_line(X, t=None, **keys):
+    rows = [[float(x), float(y)] + ([float(t[i])] if t is not None else []) for i, (x, y) in enumerate(X)]
+    return json.dumps({**keys, "points": rows})
+
+
+def _bad_lines_file(path):
+    """A stroke file written by hand: good strokes on lines 1, 4, 14 and 16, the rest bad or blank."""
+    V = v_points(61)
+    W = curve_a(n=200).points
+    lines = [
+        _stroke_line(V, np.arange(len(V)) * 10.0, id="first"),                # 1  good, times, id
+        '{"id": "broken", "points": [[0, 0], [1, 1]',                          # 2  bad JSON (cut short)
+        '{"subject": "s02", "speed": "fast", "class": "arrow", "rep": 1}',    # 3  no points key
+        _stroke_line(W, subject="s05", speed="slow", **{"class": "v"}, rep=3),  # 4  good, compound id
+        "",                                                                    # 5  blank
+        '{"id": 7, "points": [[0, 0, 0], [1, 1, 1], [2, 0]]}',                # 6  ragged rows
+        '{"id": "none", "points": []}',                                        # 7  no points
+        '{"points": [[0, 0], [1, "a"], [2, 0], [3, 1]]}',                      # 8  not a number
+        '{"points": [[0, 0], [1, NaN], [2, 0], [3, 1]]}',                      # 9  NaN literal
+        '{"points": [[0, 0], [1, 1e400], [2, 0], [3, 1]]}',                    # 10 overflows to inf
+        '{"points": [[0, 0], [1, true], [2, 0], [3, 1]]}',                     # 11 a boolean
+        '{"id": "three", "points": [[0, 0], [1, 1], [2, 0]]}',                 # 12 too few points
+        "   \t",                                                               # 13 blank (spaces)
+        _stroke_line(V[::-1]),                                                 # 14 good, no id
+        '"just a string"',                                                     # 15 not an object
+        _stroke_line(W[::-1], id="last"),                                      # 16 good
+        "[" * 100000 + "]" * 100000,                                           # 17 nested too deeply
+        '{"points": [[0, 0], [1, ' + "9" * 5000 + '], [2, 0], [3, 1]]}',       # 18 a 5000-digit integer
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return {1: (V, np.arange(len(V)) * 10.0), 4: (W, None), 14: (V[::-1], None), 16: (W[::-1], None)}
+
+
+BAD = {2: "not valid JSON", 3: "no 'points'", 6: "points[2] has 2 values", 7: "empty", 8: "not a number",
+       9: "NaN is not a finite number", 10: "1e400 is not finite", 11: "not a number", 12: "4 distinct points",
+       15: "'points'", 17: "nested too deeply", 18: "(5000 characters) is not finite"}
+IDS = {1: "first", 2: None, 3: "s02/fast/arrow/1", 4: "s05/slow/v/3", 6: 7, 7: "none", 12: "three", 16: "last"}
+
+
+def test_jsonl_each_bad_line_reported_by_its_file_line_and_the_run_goes_on(tmp_path, capsys):
+    f = tmp_path / "mixed.jsonl"
+    good = _bad_lines_file(f)
+    code, out, err = run(capsys, "segment", "--jsonl", f)
+    entries = [json.loads(x) for x in out.splitlines()]
+    assert code == 2
+    assert [e["line"] for e in entries] == sorted(set(good) | set(BAD))  # blank lines 5 and 13 skipped
+    for e in entries:
+        n = e["line"]
+        assert e.get("id") == IDS.get(n), n
+        if n in BAD:
+            assert set(e) <= {"line", "id", "error"} and BAD[n] in e["error"], (n, e)
+        else:
+            X, t = good[n]
+            assert "error" not in e and set(e) >= KEYS
+            assert e["params"] == pytest.approx(segment_stroke(X, t).params.tolist(), abs=1e-12)
+    assert len(err.splitlines()) == 1
+    assert err.startswith("sketchwb: error: 16 strokes, 12 errors "
+                          "(file lines 2, 3, 6, 7, 8, 9, 10, 11, 12, 15 and 2 more)")
+
+
+def test_jsonl_real_strokes_carry_their_ids(shared_data, tmp_path, capsys):
+    src = (shared_data / "strokes" / "dollar1-s02-s05.jsonl").read_text().splitlines()[:12]
+    f = tmp_path / "real.jsonl"
+    f.write_text("\n".join(src[:6] + ["{oops"] + src[6:]) + "\n")
+    code, out, err = run(capsys, "segment", "--jsonl", f)
+    entries = [json.loads(x) for x in out.splitlines()]
+    assert code == 2 and len(entries) == 13
+    for k, e in enumerate(entries):
+        assert e["line"] == k + 1
+        if k == 6:
+            assert "not valid JSON" in e["error"] and "id" not in e
+            continue
+        o = json.loads(src[k if k < 6 else k - 1])
+        assert e["id"] == f"{o['subject']}/{o['speed']}/{o['class']}/{o['rep']}" and "params" in e
+    assert "12 strokes" not in err and "13 strokes, 1 error (file line 7)" in err
+
+
+def test_jsonl_empty_file_and_unreadable_input(tmp_path, capsys):
+    f = tmp_path / "empty.jsonl"
+    f.write_text("\n  \n")
+    code, out, err = run(capsys, "segment", "--jsonl", f)
+    assert code == 2 and out == "" and err.strip().endswith("no strokes in the file")
+    code, out, err = run(capsys, "segment", "--jsonl", tmp_path)
+    assert code == 2 and out == "" and "is a folder" in err
+    code, out, err = run(capsys, "segment", "--jsonl", tmp_path / "missing.jsonl")
+    assert code == 2 and out == "" and "no such file" in err
+    f.write_bytes(b'{"points": [[0, 0]]}\n\xff\xfe\n')
+    code, out, err = run(capsys, "segment", "--jsonl", f)
+    assert code == 2 and [json.loads(x)["line"] for x in out.splitlines()] == [1, 2]
+    assert "UTF-8" in out.splitlines()[1]
+
+
+def test_jsonl_an_overlong_line_stops_the_run(tmp_path, capsys, monkeypatch):
+    from sketchwb_core import points_io
+
+    monkeypatch.setattr(points_io, "MAX_LINE_BYTES", 2000)
+    f = tmp_path / "long.jsonl"
+    V = v_points(41)
+    f.write_text(_stroke_line(V) + "\n" + _stroke_line(v_points(401)) + "\n" + _stroke_line(V) + "\n")
+    assert len(_stroke_line(V)) < 2000 < len(_stroke_line(v_points(401)))
+    code, out, err = run(capsys, "segment", "--jsonl", f)
+    entries = [json.loads(x) for x in out.splitlines()]
+    assert code == 2 and [e["line"] for e in entries] == [1, 2]
+    assert "params" in entries[0] and "stopped here" in entries[1]["error"]
+    assert "2 strokes, 1 error (file line 2)" in err
+
+
+def test_jsonl_from_a_device_is_refused_before_reading(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "freecad_sketchwb.cli", "segment", "--jsonl", "/dev/zero"],
+                          capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == "sketchwb: error: /dev/zero: cannot read: not a regular file or a pipe (a device or a socket)\n"
+
+
+def test_jsonl_from_a_pipe_without_line_breaks_stops_at_the_line_limit(tmp_path, monkeypatch, capsys):
+    from sketchwb_core import points_io
+
+    monkeypatch.setattr(points_io, "MAX_LINE_BYTES", 2**16)
+    r, w = os.pipe()
+
+    def feed():  # zeros, as /dev/zero would give, until the reader stops
+        with contextlib.suppress(BrokenPipeError), os.fdopen(w, "wb") as fh:
+            for _ in range(64):
+                fh.write(bytes(2**12))
+    t = threading.Thread(target=feed)
+    t.start()
+    try:
+        code, out, err = run(capsys, "segment", "--jsonl", f"/proc/self/fd/{r}")
+    finally:
+        os.close(r)
+        t.join(timeout=10)
+    assert code == 2 and [json.loads(x)["line"] for x in out.splitlines()] == [1]
+    assert "longer than 0.0625 MiB; stopped here" in out and err.count("\n") == 1
+
+
+def test_jsonl_help_names_the_exit_status(capsys):
+    with pytest.raises(SystemExit):
+        main(["segment", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "exit status 0 if every line worked, 2 if any failed" in text
 
 
 def test_plot_writes_a_png(tmp_path, capsys):

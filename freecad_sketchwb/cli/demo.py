@@ -7,8 +7,10 @@
 A noisy hand-drawn car profile (straight runs, circular arcs and sharp
 corners, with hand tremor and pen-speed changes) is fitted, filtered and
 smoothed at several fractional levels with C0 and C1 ends.  Written to the
-output folder: a figure (PNG and SVG), every curve as JSON, a summary JSON,
-and a STEP file of the curves when the CAD bridge (OCP) is available.
+output folder (made if it is new): a figure (PNG and SVG), every curve as
+JSON, a summary JSON, and a STEP file of the curves when the CAD bridge (OCP)
+is available.  The folder is checked before the work starts, and every file is
+written whole or not at all (:mod:`sketchwb_core.atomic_write`).
 """
 
 from __future__ import annotations
@@ -22,11 +24,14 @@ from typing import Any
 
 import numpy as np
 
+from sketchwb_core.atomic_write import atomic_output, write_text
 from sketchwb_core.fitting import fit_stroke
 from sketchwb_core.multires import Multiresolution
 from sketchwb_core.points_io import write_curve
 from sketchwb_core.smoothing import tremor_filter
 from sketchwb_core.distance_estimate import estimate_hausdorff_distance, estimate_point_distances
+
+from .common import make_output_folder, output_folder, save_figure
 
 __all__ = ["register", "car_profile", "run_demo", "DEMO_LEVELS"]
 
@@ -79,9 +84,15 @@ def car_profile(n: int = 2400, noise: float = 0.004, seed: int = 7) -> tuple[np.
 
 
 def run_demo(out_dir: str | Path = "sketchwb-demo", levels=DEMO_LEVELS, quiet: bool = False) -> dict:
-    """Run the demo; return its summary (also written as ``summary.json``)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    """Run the demo; return its summary (also written as ``summary.json``).
+
+    Raises
+    ------
+    OutputError
+        If ``out_dir`` is a file, or cannot be made or written (checked before
+        the work), or one of its files cannot be written.
+    """
+    out = make_output_folder(out_dir)
     pts, times = car_profile()
     t0 = time.perf_counter()
     fit = fit_stroke(pts)
@@ -95,7 +106,8 @@ def run_demo(out_dir: str | Path = "sketchwb-demo", levels=DEMO_LEVELS, quiet: b
             results[(cont, L)] = mr.curve(L, cont)
     elapsed = time.perf_counter() - t0
 
-    np.savetxt(out / "stroke.csv", np.c_[pts, times], delimiter=",", header="x,y,t", comments="")
+    with atomic_output(out / "stroke.csv") as fh:
+        np.savetxt(fh, np.c_[pts, times], delimiter=",", header="x,y,t", comments="")
     files = {"stroke": str(out / "stroke.csv")}
     write_curve(fit.curve, out / "fit.json")
     write_curve(filtered, out / "filtered.json")
@@ -144,7 +156,7 @@ def run_demo(out_dir: str | Path = "sketchwb-demo", levels=DEMO_LEVELS, quiet: b
         "seconds": elapsed,
         "files": files,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     files["summary"] = str(out / "summary.json")
     if not quiet:
         print(f"sketchwb demo: {pts.shape[0]} noisy samples of a car profile")
@@ -188,11 +200,13 @@ def _figure(pts, fit, filtered, filter_level, results, out: Path) -> dict:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.tight_layout()
     files = {}
-    for ext in ("png", "svg"):
-        p = out / f"demo.{ext}"
-        fig.savefig(p, dpi=130)
-        files[f"figure_{ext}"] = str(p)
-    plt.close(fig)
+    try:
+        for ext in ("png", "svg"):
+            p = out / f"demo.{ext}"
+            save_figure(fig, p, dpi=130)
+            files[f"figure_{ext}"] = str(p)
+    finally:
+        plt.close(fig)
     return files
 
 
@@ -215,5 +229,6 @@ def _run(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     """Add the ``demo`` sub-command."""
     p = subparsers.add_parser("demo", help="run the main job on a bundled synthetic car profile")
-    p.add_argument("-o", "--output", default="sketchwb-demo", help="output folder (default: %(default)s)")
+    p.add_argument("-o", "--output", type=output_folder("-o/--output"), default="sketchwb-demo",
+                   help="output folder, made if it is new (default: %(default)s)")
     p.set_defaults(func=_run)

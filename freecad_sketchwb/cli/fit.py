@@ -22,7 +22,7 @@ from typing import Any
 
 from sketchwb_core.bspline import CurveError
 
-from .common import report
+from .common import output_file, report
 
 __all__ = ["register"]
 
@@ -65,7 +65,9 @@ def register(subparsers: Any) -> None:
     """Add the ``fit`` sub-command."""
     p = subparsers.add_parser("fit", help="fit points (CSV, JSON, JSON lines) with a uniform cubic B-spline")
     p.add_argument("points", type=Path)
-    p.add_argument("--level", type=int, default=None, help="level j: 2**j + 3 poles (default: from the point count)")
+    p.add_argument("--level", type=int, default=None,
+                   help="level j: 2**j + 3 poles, from 0 to the finest well-posed level (at least two distinct "
+                        "points a span; default: from the point count)")
     p.add_argument(
         "--filter",
         nargs="?",
@@ -74,6 +76,7 @@ def register(subparsers: Any) -> None:
         metavar="STRENGTH",
         help="apply the tremor filter (strength in levels; default: chosen from the stroke)",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, help="curve JSON to write")
+    p.add_argument("-o", "--output", type=output_file("-o/--output"), required=True,
+                   help="curve JSON to write (a regular file or a new name in a writable folder)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=_run)

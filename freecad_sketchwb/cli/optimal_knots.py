@@ -4,19 +4,35 @@
 
     sketchwb optimal-knots --function "x**3 + x**2" --interval 0 1 --knots N
                            [--method auto|ks|hamideh|nonconvex] [--start-knots U1 ... UN]
-                           [--max-iter K] [--xtol X] [--json] [--plot FILE.png]
+                           [--max-iter K] [--xtol X] [--max-seconds S] [--progress]
+                           [--json] [--plot FILE.png]
     sketchwb optimal-knots --curve "t*cos(t)" "t*sin(t)" --interval 0 2*pi --knots N ...
     sketchwb optimal-knots --bspline CURVE.json --knots N [-o OUT.json] ...
 
-``N`` is the number of interior knots.  Formulas use the safe expression
-language of :mod:`sketchwb_core.expr` (``x`` for functions, ``t`` for curves); the
-interval ends may be constant formulas (``2*pi``).  ``--json`` prints
-``{"knots": [all knots, ends included], "values": [...], "l1_error": ...,
-"iterations": ..., "converged": ..., "method": ..., "resnorm": ...}``; for a
-function also ``"asymptotic_l1_error"``, the limit
-:math:`(\\int |f''|^{1/3})^3 / (32 n^2)`.  ``--bspline`` approximates a cubic
-B-spline curve through its second derivative (2.5) and writes the new curve
-with ``-o``.
+``N`` is the number of interior knots, ``1 <= N <= 1000000`` and within the
+memory estimate of :func:`sketchwb_core.optimal_knots.check_size` (refused up
+front otherwise, with the estimate and the limits).  Formulas use the safe
+expression language of :mod:`sketchwb_core.expr` (``x`` for functions, ``t``
+for curves); the interval ends may be constant formulas (``2*pi``), finite,
+``A < B``.  A function or coordinate that is not finite or unbounded on the
+interval (``tan(x)`` across ``pi/2``) is refused, naming where.  ``--xtol X``
+is a relative knot move in ``[0, 0.5]``; ``--max-iter K`` a whole number
+``>= 1`` (Newton steps or sweeps for functions, residual evaluations for
+curves and B-splines).
+
+``--max-seconds S`` (``S > 0``, default 120) bounds the time: no step is
+started that would end past it, the best knots so far are reported with
+``"stopped"`` saying so (``converged`` is then false) and a ``sketchwb:
+warning:`` line; a size whose least work is estimated above ``S`` is refused
+up front.  ``--progress`` reports the iterations on standard error (the
+default when it is a terminal).
+
+``--json`` prints ``{"knots": [all knots, ends included], "values": [...],
+"l1_error": ..., "iterations": ..., "converged": ..., "method": ...,
+"resnorm": ..., "stopped": null or why}``; for a function also
+``"asymptotic_l1_error"``, the limit :math:`(\\int |f''|^{1/3})^3 / (32 n^2)`.
+``--bspline`` approximates a cubic B-spline curve through its second
+derivative (2.5) and writes the new curve with ``-o``.
 """
 
 from __future__ import annotations
@@ -27,7 +43,8 @@ from typing import Any, Optional
 
 from sketchwb_core.bspline import CurveError
 
-from .common import report
+from .common import add_budget_options, end_progress, progress_printer, report, warnings_as_lines
+from .common import output_file, plot_file, save_figure
 
 __all__ = ["register"]
 
@@ -59,12 +76,34 @@ def _knot_args(args: argparse.Namespace) -> tuple[Optional[int], Optional[list[f
     return args.knots, start
 
 
+def _check_numbers(args: argparse.Namespace) -> None:
+    """The ranges of ``--xtol`` and ``--max-iter``, checked before any work."""
+    from sketchwb_core.checks import real_number, whole_number
+
+    if args.xtol is not None:
+        args.xtol = real_number(args.xtol, "--xtol", minimum=0.0, maximum=0.5)
+    if args.max_iter is not None:
+        args.max_iter = whole_number(args.max_iter, "--max-iter", minimum=1)
+
+
 def _run(args: argparse.Namespace) -> int:
+    _check_numbers(args)
+    progress = progress_printer(args, "optimal-knots")
+    try:
+        with warnings_as_lines():
+            return _compute(args, progress)
+    finally:
+        if progress is not None:
+            end_progress(args)
+
+
+def _compute(args: argparse.Namespace, progress: Any) -> int:
     from sketchwb_core.expr import parse_expression
 
     n, start = _knot_args(args)
+    budget = {"max_seconds": args.max_seconds, "progress": progress}
     if args.bspline is not None:
-        return _run_bspline(args, n, start)
+        return _run_bspline(args, n, start, budget)
     if args.output is not None:
         raise CurveError("-o/--output is for --bspline (the new curve); use --json for the knots")
     a, b = _interval(args, True)
@@ -75,7 +114,8 @@ def _run(args: argparse.Namespace) -> int:
         f = parse_expression(args.function, "x")
         df, d2f = f.derivative(), f.derivative(2)
         res = optimal_knots(
-            f, a, b, n, method=args.method, knots=start, df=df, d2f=d2f, xtol=args.xtol, max_iter=args.max_iter
+            f, a, b, n, method=args.method, knots=start, df=df, d2f=d2f, xtol=args.xtol, max_iter=args.max_iter,
+            **budget,
         )
         summary = res.to_dict()
         try:
@@ -95,7 +135,7 @@ def _run(args: argparse.Namespace) -> int:
         kw: dict[str, Any] = {} if args.xtol is None else {"xtol": args.xtol}
         if args.max_iter is not None:
             kw["max_nfev"] = args.max_iter
-        res = curve_knots(comps, a, b, n, knots=start, derivs=[c.derivative() for c in comps], **kw)
+        res = curve_knots(comps, a, b, n, knots=start, derivs=[c.derivative() for c in comps], **kw, **budget)
         summary = res.to_dict()
         title = "C(t) = (" + ", ".join(args.curve) + ")"
         funcs = comps
@@ -110,25 +150,27 @@ def _run(args: argparse.Namespace) -> int:
     ]
     if res.note:
         lines.append(f"note: {res.note}")
+    if res.stopped:
+        lines.append(f"stopped: {res.stopped} (the best knots so far)")
     report(args, summary, "\n".join(lines))
     return 0
 
 
-def _run_bspline(args: argparse.Namespace, n: Optional[int], start: Optional[list[float]]) -> int:
+def _run_bspline(args: argparse.Namespace, n: Optional[int], start: Optional[list[float]], budget: dict) -> int:
     from sketchwb_core.optimal_knots import optimal_cubic
     from sketchwb_core.points_io import read_curve, write_curve
 
     if args.method not in ("auto", None):
         raise CurveError("--method applies to --function; B-spline curves use least squares on C'' (2.4.1)")
-    if args.max_iter is not None:
-        raise CurveError("--max-iter applies to --function and --curve")
     curve = read_curve(args.bspline)
     if args.interval is not None:
         a, b = _interval(args, False)
         if (a, b) != curve.domain:
             raise CurveError(f"--interval {a:g} {b:g} differs from the curve's domain {curve.domain}; leave it out")
-    kw = {} if args.xtol is None else {"xtol": args.xtol}
-    fit = optimal_cubic(curve, n, knots=start, **kw)
+    kw: dict[str, Any] = {} if args.xtol is None else {"xtol": args.xtol}
+    if args.max_iter is not None:
+        kw["max_nfev"] = args.max_iter
+    fit = optimal_cubic(curve, n, knots=start, **kw, **budget)
     summary = fit.to_dict()
     if args.output is not None:
         write_curve(fit.curve, args.output)
@@ -141,7 +183,8 @@ def _run_bspline(args: argparse.Namespace, n: Optional[int], start: Optional[lis
         summary,
         f"cubic with {fit.knots.size - 2} optimal interior knots: L1 distance {fit.l1_error:.6g} "
         f"(bound (b-a)^2/8 ||C''-S''|| = {fit.bound:.4g})"
-        + (f"; written to {args.output}" if args.output else ""),
+        + (f"; written to {args.output}" if args.output else "")
+        + (f"\nstopped: {fit.stopped} (the best knots so far)" if fit.stopped else ""),
     )
     return 0
 
@@ -175,8 +218,10 @@ def _plot(path: Path, funcs: Any, res: Any, title: str) -> None:
     ax.set_title(f"{title}: {res.n_interior} knots, L1 error {res.l1_error:.3g}", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=120)
+    finally:
+        plt.close(fig)
 
 
 def _plot_bspline(path: Path, curve: Any, fit: Any) -> None:
@@ -195,8 +240,10 @@ def _plot_bspline(path: Path, curve: Any, fit: Any) -> None:
     ax.set_title(f"{fit.knots.size - 2} interior knots, L1 distance {fit.l1_error:.3g}", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=120)
+    finally:
+        plt.close(fig)
 
 
 def register(subparsers: Any) -> None:
@@ -214,8 +261,10 @@ def register(subparsers: Any) -> None:
     src.add_argument("--function", metavar="EXPR", help="f(x), e.g. \"x**3 + x**2\"")
     src.add_argument("--curve", nargs="+", metavar="EXPR", help="coordinates in t, e.g. \"t*cos(t)\" \"t*sin(t)\"")
     src.add_argument("--bspline", type=Path, metavar="CURVE.json", help="a cubic B-spline curve file")
-    p.add_argument("--interval", nargs=2, metavar=("A", "B"), help="the interval (numbers or constants: 2*pi)")
-    p.add_argument("--knots", type=int, metavar="N", help="number of interior knots (N >= 1)")
+    p.add_argument("--interval", nargs=2, metavar=("A", "B"),
+                   help="the interval, finite with A < B (numbers or constants: 2*pi)")
+    p.add_argument("--knots", type=int, metavar="N",
+                   help="number of interior knots (1 <= N <= 1000000, and within the memory estimate)")
     p.add_argument("--start-knots", nargs="+", metavar="U", help="interior start knots (default: uniform)")
     p.add_argument(
         "--method", default="auto", choices=("auto", "ks", "hamideh", "nonconvex"),
@@ -223,10 +272,15 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--max-iter", type=int, default=None,
-        help="iteration limit (functions: Newton steps or sweeps; curves: residual evaluations)",
+        help="iteration limit, >= 1 (functions: Newton steps or sweeps; curves and B-splines: residual "
+        "evaluations)",
     )
-    p.add_argument("--xtol", type=float, default=None, help="stop when no knot moves more than XTOL*(b-a)")
-    p.add_argument("-o", "--output", type=Path, default=None, help="with --bspline: the new curve (JSON)")
+    p.add_argument("--xtol", type=float, default=None,
+                   help="stop when no knot moves more than XTOL*(b-a), 0 <= XTOL <= 0.5")
+    p.add_argument("-o", "--output", type=output_file("-o/--output"), default=None,
+                   help="with --bspline: the new curve (JSON)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png", help="draw the result")
+    p.add_argument("--plot", type=plot_file("--plot"), default=None, metavar="FILE.png",
+                   help="draw the result (.png, .svg or .pdf)")
+    add_budget_options(p)
     p.set_defaults(func=_run)

@@ -15,28 +15,41 @@ times, when the file has them, feed the speed cue).  ``--json`` prints::
 
 ``params`` exclude the two ends.  ``--jsonl`` segments every stroke of a JSON
 lines file (one ``{"points": [[x, y, t], ...], ...}`` a line, the format of
-``../shared/data/strokes``) and prints one such object a line, in order; a
-stroke that cannot be segmented prints ``{"line": N, "error": "..."}`` in its
-place, and the exit status is then 2.  ``--threshold`` overrides the method's
-threshold: the thesis's ``tr`` on the normalised distance graph (0..1), or the
-multiscale turning excess as a fraction of a half turn (default 0.222 = 40
-degrees).  ``--plot`` draws the curve, its baseline and the points beside the
-normalised distance graph with the threshold line (thesis figures 4.10, 4.11),
-and for the multiscale method also its strength graph.
+``../shared/data/strokes``; ``[x, y]`` rows without times work too) and prints
+one such object a line, in order, each with ``"line"`` (its line number in the
+file) and, where the object names the stroke, ``"id"`` (its ``"id"``, else its
+``subject/speed/class/rep`` values joined by ``/``). Every line is checked on
+its own (:func:`sketchwb_core.points_io.read_stroke_lines`): bad JSON, no
+``points``, ragged or empty rows, values that are not finite numbers, or a
+stroke that cannot be segmented print ``{"line": N, "id": ..., "error": "..."}``
+in its place and the run goes on with the next line; blank lines are skipped,
+and a line over 64 MiB ends the run (a device such as ``/dev/zero`` is refused
+before it is read). A summary ``N strokes, M errors`` goes to standard error;
+the exit status is 0 if every stroke was segmented, 2 if any line failed (the
+summary then names those lines).
+
+``--threshold`` overrides the method's threshold: the thesis's ``tr`` on the
+normalised distance graph (0..1), or the multiscale turning excess as a fraction
+of a half turn (default 0.222 = 40 degrees).  ``--plot`` draws the curve, its
+baseline and the points beside the normalised distance graph with the
+threshold line (thesis figures 4.10, 4.11), and for the multiscale method also
+its strength graph.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 from sketchwb_core.bspline import CurveError
 
-from .common import number_arg, print_error, report
+from .common import PROG, number_arg, print_error, report
+from .common import plot_file, save_figure
 
-__all__ = ["register"]
+__all__ = ["register", "stroke_id"]
 
 
 def _segment_file(path: Path, method: str, threshold: float | None):
@@ -74,24 +87,79 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _run_jsonl(args: argparse.Namespace) -> int:
-    from sketchwb_core.points_io import read_strokes
+    from sketchwb_core.points_io import read_stroke_lines
+
+    total = 0
+    failed: list[int] = []
+    for entry in read_stroke_lines(args.jsonl):
+        total += 1
+        out = _segment_line(entry, args.method, args.threshold)
+        if "error" in out:
+            failed.append(entry.line)
+        print(json.dumps(out))
+    if total == 0:
+        raise CurveError(f"{args.jsonl}: no strokes in the file")
+    summary = f"{total} {_plural(total, 'stroke')}, {len(failed)} {_plural(len(failed), 'error')}"
+    if failed:
+        print_error(f"{summary} (file {_plural(len(failed), 'line')} {_line_list(failed)})")
+        return 2
+    print(f"{PROG} segment: {summary}", file=sys.stderr)
+    return 0
+
+
+def _segment_line(entry: Any, method: str, threshold: float | None) -> dict:
+    """The output object of one :class:`~sketchwb_core.points_io.StrokeLine`: its line, id, and result or error."""
     from sketchwb_core.segmentation import segment_stroke
 
-    failed = 0
-    total = 0
-    for total, stroke in enumerate(read_strokes(args.jsonl), 1):
+    out: dict = {"line": entry.line}
+    ident = stroke_id(entry.meta)
+    if ident is not None:
+        out["id"] = ident
+    problem = entry.problem
+    if problem is None and entry.stroke.xy.shape[1] != 2:
+        problem = f"segmentation takes plane points [x, y] or [x, y, t]; got {entry.stroke.xy.shape[1]} coordinates"
+    if problem is None:
         try:
-            if stroke.xy.shape[1] != 2:
-                raise CurveError(f"segmentation takes plane points; this stroke has {stroke.xy.shape[1]} coordinates")
-            out = segment_stroke(stroke.xy, stroke.t, args.method, args.threshold).to_dict()
+            out.update(segment_stroke(entry.stroke.xy, entry.stroke.t, method, threshold).to_dict())
         except CurveError as err:
-            failed += 1
-            out = {"line": total, "error": str(err)}
-        print(json.dumps(out))
-    if failed:
-        print_error(f"{failed} of {total} strokes could not be segmented")
-        return 2
-    return 0
+            problem = str(err)
+    if problem is not None:
+        out["error"] = problem
+    return out
+
+
+def _plural(n: int, word: str) -> str:
+    return word if n == 1 else word + "s"
+
+
+def _line_list(numbers: list[int], shown: int = 10) -> str:
+    text = ", ".join(str(n) for n in numbers[:shown])
+    return text + (f" and {len(numbers) - shown} more" if len(numbers) > shown else "")
+
+
+#: The keys of the $1 gesture logs that name a stroke when it has no ``"id"``.
+ID_KEYS = ("subject", "speed", "class", "rep")
+
+
+def stroke_id(meta: dict) -> str | int | None:
+    """A stroke's id: its ``"id"`` (a string or a whole number; other values as their JSON text),
+    else its ``subject/speed/class/rep`` values joined by ``/``, else None.
+
+    Examples
+    --------
+    >>> stroke_id({"subject": "s02", "speed": "fast", "class": "v", "rep": 3})
+    's02/fast/v/3'
+    """
+    if "id" in meta:
+        v = meta["id"]
+        return v if isinstance(v, str) or (isinstance(v, int) and not isinstance(v, bool)) else _short(v)
+    parts = [v if isinstance(v, str) else _short(v) for v in (meta[k] for k in ID_KEYS if k in meta)]
+    return "/".join(parts) if parts else None
+
+
+def _short(value: Any, limit: int = 40) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def plot_segmentation(seg, path: Path) -> None:
@@ -137,9 +205,7 @@ def plot_segmentation(seg, path: Path) -> None:
         h.set_title(f"turning excess / 180 degrees (multiscale), threshold {seg.threshold:.3f}")
     fig.tight_layout()
     try:
-        fig.savefig(path, dpi=100)
-    except OSError as err:
-        raise CurveError(f"{path}: cannot write the plot: {err.strerror or err}") from None
+        save_figure(fig, path, dpi=100)
     finally:
         plt.close(fig)
 
@@ -154,12 +220,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("input", nargs="?", type=Path, default=None, metavar="CURVE_OR_POINTS",
                    help="curve JSON, or points (CSV, JSON, JSON lines)")
     p.add_argument("--jsonl", type=Path, default=None, metavar="STROKES.jsonl",
-                   help="segment every stroke of a JSON lines file; one JSON object a line")
+                   help="segment every stroke of a JSON lines file: one JSON object a line out, with its "
+                        "file line number and id; a bad line gives {\"line\": N, \"error\": ...} and the "
+                        "run goes on; exit status 0 if every line worked, 2 if any failed")
     p.add_argument("--method", default="multiscale", choices=["multiscale", "thesis"],
                    help="multiscale (default) or thesis (the rule of thesis 4.6)")
     p.add_argument("--threshold", type=number_arg("--threshold"), default=None, metavar="T",
                    help="override the method's threshold (thesis: tr in 0..1; multiscale: turn / 180 degrees)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+    p.add_argument("--plot", type=plot_file("--plot"), default=None, metavar="FILE.png",
                    help="draw the curve, baseline, points and the distance graph")
     p.set_defaults(func=_run)

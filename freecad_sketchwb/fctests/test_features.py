@@ -319,10 +319,11 @@ class TestSmoothFeature(DocumentCase):
             Part.makeLine(V(0, 0, 0), V(4, 0, 0)),
             Part.Edge(Part.ArcOfCircle(V(4, 0, 0), V(5, 1, 0), V(4, 2, 0))),
         ])
-        obj = smooth_mod.make_smooth(wire, 3.0, "C0")
+        obj = smooth_mod.make_smooth(wire, 2.0, "C0")
         self.doc.recompute()
         self.assertTrue(obj.isValid(), obj.getStatusString())
-        self.assertGreater(obj.FinestLevel, 3)
+        # the joined line and arc: 7 poles, so level 2 (2**2 + 3 = 7 poles) is the finest without more
+        self.assertEqual((obj.SourcePoles, obj.FinestLevel, obj.PoleCount), (7, 2, 7))
         self.assertGreater(float(obj.RefitDeviation), 0.0)
         r = obj.Shape.Edge1
         ends = sorted([tuple(np.round([p.x, p.y], 9)) for p in (r.valueAt(r.FirstParameter), r.valueAt(r.LastParameter))])

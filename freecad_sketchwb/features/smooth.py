@@ -159,7 +159,10 @@ class SmoothSession:
         self.source = curve
         refit = Multiresolution.of_curve(curve)
         self.fine, self.refit_deviation, self.mr = refit.refit, refit.refit_deviation, refit.multires
-        self.finest = int(self.mr.finest)
+        from sketchwb_core.smoothing import pole_cap
+
+        cap = pole_cap(curve)  # as make_smooth: no level with more poles than the source
+        self.finest = int(self.mr.finest if cap is None else min(cap, self.mr.finest))
         n = display_samples(self.finest) if samples is None else int(samples)
         self.u = np.linspace(0.0, 1.0, n)
         self._design = {
@@ -186,7 +189,8 @@ class SmoothSession:
         return self.mr.curve(level, continuity)
 
     def deviation(self, level: float, continuity: str) -> float:
-        """Hausdorff distance of the result from the source (as the object reports)."""
-        from sketchwb_core.distance_estimate import estimate_hausdorff_distance
+        """Hausdorff distance of the result from the source, certified (as the object reports)."""
+        from sketchwb_core.distance_certified import hausdorff_bound
+        from sketchwb_core.smoothing import DEVIATION_RTOL
 
-        return estimate_hausdorff_distance(self.curve(level, continuity), self.source)
+        return hausdorff_bound(self.curve(level, continuity), self.source, DEVIATION_RTOL).value

@@ -4,7 +4,8 @@ The comb is shown, not stored: the panel changes nothing in the document.
 Scale (a factor on the automatic scale, logarithmic slider) and density
 (teeth per edge) update the overlay live (:mod:`.curvature_comb`); the plot
 (:mod:`.curvature_plot`) shows curvature against arc length of the selected
-edges in selection order.  Opened by
+edges in selection order.  Combs and plot are computed in worker threads
+(:mod:`.worker`; the newest scale / density wins) and drawn in the GUI thread.  Opened by
 :class:`freecad_sketchwb.gui.commands.CurvatureCombCommand`.
 """
 
@@ -132,6 +133,10 @@ class CombPanel(PreviewPanel):
         self.finish_layout()
         self.scale.valueChanged.connect(lambda _v: self.refresh())
         self.density.valueChanged.connect(lambda _v: self.refresh())
+        self.combs = []
+        self.plot_png = None
+        self.comb_job = self.worker("comb")
+        self.plot_job = self.worker("plot")
         self.refresh()
         self._plot()
 
@@ -139,28 +144,47 @@ class CombPanel(PreviewPanel):
     def factor(self) -> float:
         return 10.0 ** (self.scale.value() / SCALE_STEPS)
 
+    def _key(self):
+        return (int(self.density.value()), int(self.scale.value()))
+
     def compute(self) -> None:
         from sketchwb_core.curvature import AUTO_TOOTH_FRACTION, comb
 
-        t0 = time.perf_counter()
+        self._t_request = time.perf_counter()
         s = self.auto * self.factor
-        self.combs = [comb(c, int(self.density.value()), s) for c in self.curves]
-        self.overlay.set_combs(self.combs)
         f = self.factor
         self.scale_label.setText(f"Scale \u00d7{f:.3g}: longest teeth {f * AUTO_TOOTH_FRACTION:.0%} of the size "
                                  f"(tooth = curvature \u00d7 {s:.3g} mm\u00b2)")
-        self.last_update_ms = (time.perf_counter() - t0) * 1e3
+        curves, n = self.curves, int(self.density.value())
+        self.comb_job.submit(self._key(), lambda _r: [comb(c, n, s) for c in curves], self._on_combs)
+
+    def _on_combs(self, key, combs, err, ms) -> None:
+        if self.closed or key != self._key():
+            return
+        if err is not None:
+            self.error_label.setText(f"{type(err).__name__}: {err}")
+            return
+        self.combs = combs
+        self.overlay.set_combs(combs)
+        self.last_update_ms = (time.perf_counter() - self._t_request) * 1e3
 
     def _plot(self) -> None:
         from .curvature_plot import plot_png
 
-        try:
-            png = plot_png(self.curves, "curvature along the selection", width_px=320, height_px=220)
-        except ImportError as err:  # matplotlib missing: the comb still works
+        curves = self.curves
+        self.plot.setText("plotting the curvature...")
+        self.plot_job.submit("plot", lambda _r: plot_png(curves, "curvature along the selection", width_px=320,
+                                                         height_px=220), self._on_plot)
+
+    def _on_plot(self, _key, png, err, _ms) -> None:
+        if self.closed:
+            return
+        if err is not None:  # matplotlib missing (ImportError): the comb still works
             self.plot.setText(f"No plot: {err}")
             return
         pm = QtGui.QPixmap()
         pm.loadFromData(png, "PNG")
+        self.plot.setText("")
         self.plot.set_source(pm)
         self.plot_png = png
 

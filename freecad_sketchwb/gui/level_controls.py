@@ -7,7 +7,11 @@ calls ``on_change`` once; setting the value from code calls nothing.
 :class:`LevelPanel` is the task panel of the smoothing commands (Smooth,
 Smooth segment): a slider over the real levels ``0 .. finest`` in steps of
 ``1 / STEPS_PER_LEVEL``, a continuity combo box, a result line and a
-deviation line computed once the slider rests (:data:`DEVIATION_DELAY_MS`).
+deviation line.  The preview (poles, the drawn curve) is computed in the GUI
+thread at each step; the deviation, once the slider rests
+(:data:`DEVIATION_DELAY_MS`), in a worker (:mod:`.worker`): first a fast upper
+bound, labelled as one, then the exact value.  A new step drops the
+readout in progress; Cancel leaves nothing computing.
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ from .panel_base import PreviewPanel, add_label, combo_row, debounce, select_tex
 __all__ = ["LinkedSlider", "LevelPanel", "STEPS_PER_LEVEL", "DEVIATION_DELAY_MS"]
 
 STEPS_PER_LEVEL = 100
-DEVIATION_DELAY_MS = 250
+#: The deviation readout starts once the slider has rested this long.
+DEVIATION_DELAY_MS = 60
 
 
 class LinkedSlider:
@@ -94,7 +99,7 @@ class LevelPanel(PreviewPanel):
     model, built before anything is shown: a bad selection raises there),
     ``_build(level, continuity)`` (its source label, then
     :meth:`add_level_controls` and :meth:`start`), :meth:`compute` (calling
-    :meth:`deviation_pending` at the end) and :meth:`deviation_text` (the line
+    :meth:`deviation_pending` at the end) and :meth:`deviation_work` (the readout
     shown once the slider rests)."""
 
     #: Point markers in the preview, which is then drawn over the source edge.
@@ -131,8 +136,13 @@ class LevelPanel(PreviewPanel):
         self.combo = combo_row(self.layout, continuity_label, names[2], continuities, continuity_tooltip)
         self.result_label = add_label(self.layout)
         self.deviation_label = add_label(self.layout)
+        self.deviation_label.setObjectName(names[0].replace("Slider", "Deviation"))
         self.finish_layout()
-        self._deviation_timer = debounce(self.form, DEVIATION_DELAY_MS, self._update_deviation)
+        self.deviation_ms = float("nan")
+        self.deviation_final = False
+        self._deviation_what = ""
+        self._deviation_timer = self.timer(DEVIATION_DELAY_MS, self._start_deviation)
+        self.deviation_job = self.worker("deviation")
 
     def start(self, level: float, continuity: str | None, default_continuity: str) -> None:
         """Select the continuity, connect the combo box, show ``level``."""
@@ -160,24 +170,48 @@ class LevelPanel(PreviewPanel):
     # ----------------------------------------------------------- deviation
     def deviation_pending(self, what: str) -> None:
         """Say the deviation from ``what`` follows; compute it once the slider rests."""
+        self._deviation_what = what
+        self.deviation_final = False
         self.deviation_label.setText(f"Deviation from {what}: ...")
+        self.deviation_job.cancel()  # for the inputs before: stale
         self._deviation_timer.start()
 
-    def deviation_text(self) -> str:  # pragma: no cover - overridden
+    def deviation_work(self):  # pragma: no cover - overridden
+        """In the GUI thread: ``work(report)`` for the current inputs, run in the worker;
+        it may ``report(text)`` a bound first and returns what :meth:`deviation_done` shows."""
         raise NotImplementedError
 
-    def _update_deviation(self) -> None:
+    def deviation_done(self, value) -> str:
+        """In the GUI thread: the final deviation line of ``value`` (what ``work`` returned)."""
+        return str(value)
+
+    def _deviation_key(self):
+        return (self.level, self.continuity)
+
+    def _start_deviation(self) -> None:
         if self.closed or not self.valid:
             return
+        self.deviation_job.submit(self._deviation_key(), self.deviation_work(), self._on_deviation,
+                                  self._on_deviation_bound)
+
+    def hurry(self) -> None:
+        if self._deviation_timer.isActive():
+            self._deviation_timer.stop()
+            self._start_deviation()
+
+    def _on_deviation_bound(self, key, text) -> None:
+        if key == self._deviation_key():
+            self.deviation_label.setText(text)
+
+    def _on_deviation(self, key, value, err, ms) -> None:
         from sketchwb_core.bspline import CurveError
 
-        try:
-            text = self.deviation_text()
-        except CurveError as err:
-            self.deviation_label.setText(str(err))
-            return
-        self.deviation_label.setText(text)
-
-    def close(self) -> None:
-        self._deviation_timer.stop()
-        super().close()
+        if self.closed or key != self._deviation_key():
+            return  # stale
+        self.deviation_ms = ms
+        if err is not None:
+            self.deviation_label.setText(str(err) if isinstance(err, CurveError) else f"{type(err).__name__}: {err}")
+        else:
+            self.deviation_label.setText(self.deviation_done(value))
+        self.deviation_final = True
+        self.result_arrived()

@@ -9,6 +9,10 @@
   gets them) inside one transaction named after the command.
 * A panel opened by double-clicking an existing object (edit mode) sets that
   object's properties instead, also in one transaction.
+* Readouts that take time run in worker threads (:meth:`PreviewPanel.worker`,
+  :mod:`.worker`); Cancel and close stop them.  A panel whose OK needs a readout
+  (:meth:`PreviewPanel.commit_ready`) does not block when OK comes early: it says
+  "finishing..." and commits when the result arrives (:meth:`PreviewPanel.result_arrived`).
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ from PySide import QtCore, QtGui
 from .resources import icon_path
 
 __all__ = ["PreviewPanel", "run_transaction", "links_code", "open_panels", "ERROR_STYLE", "spin_row", "debounce",
-           "add_label", "combo_row", "select_text"]
+           "add_label", "combo_row", "select_text", "FINISHING"]
+
+FINISHING = "finishing: OK commits the result as soon as it is ready"
 
 ERROR_STYLE = "color: #b00020;"
 _OPEN: "weakref.WeakSet[PreviewPanel]" = weakref.WeakSet()
@@ -86,8 +92,63 @@ class PreviewPanel:
         self.error_label.setStyleSheet(ERROR_STYLE)
         self.error_label.setWordWrap(True)
         self.valid = True
+        self.ok_pending = False
+        self._workers: list = []
+        self._timers: list = []
         self.preview = CurvePreview(markers=markers)
         _OPEN.add(self)
+
+    # -------------------------------------------------------------- workers
+    def worker(self, name: str):
+        """A :class:`.worker.LatestJob` of this panel (stopped when the panel closes)."""
+        from .worker import LatestJob
+
+        job = LatestJob(self.form, f"sketchwb-{self.TITLE.lower().replace(' ', '-')}-{name}")
+        self._workers.append(job)
+        return job
+
+    def timer(self, msec: int, slot) -> QtCore.QTimer:
+        """A single-shot timer of this panel (a debounce; counted by :attr:`idle`, stopped on close)."""
+        t = debounce(self.form, msec, slot)
+        self._timers.append(t)
+        return t
+
+    @property
+    def idle(self) -> bool:
+        """Nothing waiting or computing: every readout shows the current inputs."""
+        return not any(w.busy for w in self._workers) and not any(t.isActive() for t in self._timers)
+
+    def _stop_workers(self) -> None:
+        for t in self._timers:
+            t.stop()
+        for w in self._workers:
+            w.close()
+
+    def commit_ready(self) -> bool:
+        """Whether OK can commit now; panels whose OK needs a readout still computing say False."""
+        return True
+
+    def hurry(self) -> None:
+        """OK was pressed early: start what a debounce timer is holding back (override)."""
+
+    def show_finishing(self) -> None:
+        """Say that OK waits for the readout (override to show it elsewhere)."""
+        self.error_label.setText(FINISHING)
+
+    def result_arrived(self) -> None:
+        """Subclasses call this after showing a readout: an OK that waited for it commits now."""
+        if self.ok_pending and not self.closed and self.commit_ready():
+            self.ok_pending = False
+            if self.valid:
+                PreviewPanel.accept(self)
+            else:
+                App.Console.PrintError(f"sketchwb {self.TITLE}: {self.error_label.text()}\n")
+
+    def withdraw_ok(self) -> None:
+        """An input changed while OK waited: that OK no longer stands."""
+        if self.ok_pending:
+            self.ok_pending = False
+            self.error_label.setText("settings changed while OK waited: press OK again for these")
 
     # -------------------------------------------------------------- helpers
     def finish_layout(self) -> None:
@@ -102,6 +163,7 @@ class PreviewPanel:
 
     def abandon(self) -> None:
         """Undo what the constructor did (the preview) when it fails half-way."""
+        self._stop_workers()
         self._remove_overlays()
         self.closed = True
         _OPEN.discard(self)
@@ -119,7 +181,9 @@ class PreviewPanel:
             self.preview.clear()
             return
         self.valid = True
-        if self.error_label.text():
+        if self.ok_pending:
+            self.withdraw_ok()
+        elif self.error_label.text():
             self.error_label.setText("")
 
     def compute(self) -> None:  # pragma: no cover - overridden
@@ -157,6 +221,11 @@ class PreviewPanel:
         if not self.valid:
             App.Console.PrintError(f"sketchwb {self.TITLE}: {self.error_label.text()}\n")
             return False
+        if not self.commit_ready():  # the readout OK needs is on its way: commit when it lands
+            self.ok_pending = True
+            self.hurry()
+            self.show_finishing()
+            return False
         title = f"Edit {self.TRANSACTION}" if self.edit_object is not None else self.TRANSACTION
         try:
             run_transaction(self.doc, title, self.commands())
@@ -171,6 +240,7 @@ class PreviewPanel:
     def close(self) -> None:
         if self.closed:
             return
+        self._stop_workers()
         self._remove_overlays()
         self.closed = True
         _OPEN.discard(self)

@@ -6,11 +6,12 @@ before and after, the true two-sided deviation and the method that made the
 result; the reduced curve is drawn in orange, its knots as markers.
 
 A removal can take from milliseconds to seconds (the optimal method, many
-knots), so it runs in a worker thread and the readout says "computing..."
+knots), so it runs in a worker thread (the panels' shared :class:`.worker.LatestJob`:
+a new run interrupts the one in progress, Cancel stops it) and the readout says "computing..."
 meanwhile, with a busy bar and the time elapsed; while the previous removal took more than :data:`FAST_MS`, new
 inputs wait :data:`DEBOUNCE_MS` of quiet (a ``QTimer``) before a run starts,
 and a run for inputs that changed meanwhile is discarded and redone for the
-current ones.  The Coin preview is only touched from the GUI thread.
+current ones (the one in progress is interrupted).  The Coin preview is only touched from the GUI thread.
 
 OK commits ``make_remove_knots(...)`` (edit mode: the object's settings) as
 one undo step.  The result shown is the one committed:
@@ -25,14 +26,14 @@ meanwhile withdraws that OK.  Cancel leaves the document untouched.
 from __future__ import annotations
 
 import time
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Sequence
 
 from PySide import QtGui
 
 import FreeCAD as App
 
-from .panel_base import PreviewPanel, add_label, combo_row, debounce, select_text, spin_row
+from .panel_base import FINISHING, PreviewPanel, add_label, combo_row, select_text, spin_row
+from .worker import POLL_MS
 
 __all__ = ["RemoveKnotsTaskPanel", "FAST_MS", "DEBOUNCE_MS", "POLL_MS"]
 
@@ -40,10 +41,7 @@ __all__ = ["RemoveKnotsTaskPanel", "FAST_MS", "DEBOUNCE_MS", "POLL_MS"]
 FAST_MS = 100.0
 #: Otherwise new inputs wait this long without change.
 DEBOUNCE_MS = 150
-#: How often the GUI looks whether the worker is done.
-POLL_MS = 20
 COMPUTING = "computing..."
-FINISHING = "finishing: OK commits the result as soon as it is ready"
 
 
 class RemoveKnotsTaskPanel(PreviewPanel):
@@ -78,10 +76,9 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self.last_compute_ms = 0.0
         self.last_update_ms = float("nan")
         self.result = None
-        self._job = None
-        self._job_key = None
         self._requested_at = None
-        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sketchwb-remove-knots")
+        self.removal_job = self.worker("removal")
+        self._busy_timer = self.timer(100, self._update_busy)  # the elapsed time while it runs
         diag = float(np.linalg.norm(np.ptp(c.poles, axis=0)))
 
         add_label(self.layout, f"Source: {self.resolved.description}\n{c.n_poles} poles, degree {c.degree}, "
@@ -112,7 +109,6 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self.busy_bar.setMaximumHeight(10)
         self.layout.addWidget(self.busy_bar)
         self.busy_label = add_label(self.layout, "", "sketchwbRkBusyText")
-        self.ok_pending = False
         self.finish_layout()
 
         select_text(self.mode_combo, mode)
@@ -121,8 +117,7 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         select_text(self.method_combo, method)
         select_text(self.cont_combo, continuity)
         self._update_enabled()
-        self._debounce = debounce(self.form, DEBOUNCE_MS, self._start)
-        self._poll = debounce(self.form, POLL_MS, self._check_job)
+        self._debounce = self.timer(DEBOUNCE_MS, self._start)
         self.mode_combo.currentIndexChanged.connect(self._on_mode)
         for sig in (self.count_spin.valueChanged, self.tol_spin.valueChanged,
                     self.method_combo.currentIndexChanged, self.cont_combo.currentIndexChanged):
@@ -146,9 +141,13 @@ class RemoveKnotsTaskPanel(PreviewPanel):
     @property
     def busy(self) -> bool:
         """A removal is waiting or running, or the shown one is not for the current inputs."""
-        return self._job is not None or self._debounce.isActive() or self._shown_key != self.settings()
+        return self.removal_job.busy or self._debounce.isActive() or self._shown_key != self.settings()
 
     _shown_key = None
+
+    @property
+    def idle(self) -> bool:
+        return not self.busy and super().idle
 
     # ----------------------------------------------------------- preview
     def refresh(self) -> None:
@@ -157,13 +156,11 @@ class RemoveKnotsTaskPanel(PreviewPanel):
             return
         self._requested_at = time.perf_counter()
         self.readout.setText(COMPUTING)
-        if self.ok_pending:  # the user changed a setting after OK: that OK no longer stands
-            self.ok_pending = False
-            self.error_label.setText("settings changed while OK waited: press OK again for these")
+        self.withdraw_ok()  # a setting changed after OK: that OK no longer stands
         self._update_busy()
-        if self._job is not None:
-            return  # _check_job starts the next run for the inputs then current
-        if self.last_compute_ms > FAST_MS:
+        if self.removal_job.busy:  # the run in progress is for other inputs: replace it at once
+            self._start()
+        elif self.last_compute_ms > FAST_MS:
             self._debounce.start()
         else:
             self._start()
@@ -171,20 +168,29 @@ class RemoveKnotsTaskPanel(PreviewPanel):
     def _start(self) -> None:
         from freecad_sketchwb.features.remove_knots import run_removal
 
-        if self.closed or self._job is not None:
+        if self.closed:
             return
+        self._debounce.stop()
         key = self.settings()
-        self._job_key = key
+        curve = self.curve
 
-        def work():
-            t0 = time.perf_counter()
+        def work(_report):
             try:
-                return run_removal(self.curve, *key), None, (time.perf_counter() - t0) * 1e3
+                return run_removal(curve, *key), None
             except Exception as err:  # CurveError, or a core failure shown instead of a traceback
-                return None, err, (time.perf_counter() - t0) * 1e3
+                return None, err
 
-        self._job = self._executor.submit(work)
-        self._poll.start()
+        self.removal_job.submit(key, work, self._on_done)
+        self._busy_timer.start()
+
+    def _on_done(self, key, value, err, ms) -> None:
+        if self.closed:
+            return
+        self.last_compute_ms = ms
+        if key != self.settings():  # the inputs changed meanwhile (a newer run is pending)
+            return
+        res, error = value if value is not None else (None, err)
+        self._show(key, res, error, ms)
 
     def _update_busy(self) -> None:
         """The busy bar and its text: shown while the current settings' result is not there."""
@@ -196,24 +202,7 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         waited = time.perf_counter() - (self._requested_at or time.perf_counter())
         what = FINISHING if self.ok_pending else COMPUTING
         self.busy_label.setText(f"{what} ({waited:.1f} s)")
-
-    def _check_job(self) -> None:
-        if self.closed or self._job is None:
-            return
-        if not self._job.done():
-            self._update_busy()
-            self._poll.start()
-            return
-        res, err, ms = self._job.result()
-        key, self._job = self._job_key, None
-        self.last_compute_ms = ms
-        if key != self.settings():  # the inputs changed while it ran
-            if self.last_compute_ms > FAST_MS:
-                self._debounce.start()
-            else:
-                self._start()
-            return
-        self._show(key, res, err, ms)
+        self._busy_timer.start()
 
     def _show(self, key, res, err, ms) -> None:
         import numpy as np
@@ -249,40 +238,32 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         if self._requested_at is not None:
             self.last_update_ms = (time.perf_counter() - self._requested_at) * 1e3
         self._update_busy()
-        if self.ok_pending:
-            self.ok_pending = False
-            if self.valid:
-                PreviewPanel.accept(self)  # commits (the result is in run_removal's cache) and closes
-            else:
-                App.Console.PrintError(f"sketchwb {self.TITLE}: {self.error_label.text()}\n")
+        self.result_arrived()
 
     def wait_idle(self, timeout_s: float = 120.0, hurry: bool = True) -> bool:
-        """Process events until the readout shows the current inputs (scripts, tests, OK);
+        """Process events until the readout shows the current inputs (scripts, tests);
         ``hurry``: start a debounced run at once instead of waiting for the timer."""
         end = time.perf_counter() + timeout_s
         while self.busy and not self.closed and time.perf_counter() < end:
-            if hurry and self._debounce.isActive() and self._job is None:
-                self._debounce.stop()
-                self._start()
+            if hurry:
+                self.hurry()
             QtGui.QApplication.processEvents()
             time.sleep(0.005)
-            if hurry and self._job is not None and self._job.done():
-                self._poll.stop()
-                self._check_job()
         return not self.busy
 
     # ----------------------------------------------------------- commit
-    def accept(self) -> bool:
-        """OK: commit when the result for the current settings is shown; else
-        say "finishing..." and commit once it arrives (the GUI stays live)."""
-        if self.busy:
-            self.ok_pending = True
-            if self._debounce.isActive() and self._job is None:  # no reason to wait for the typing pause now
-                self._debounce.stop()
-                self._start()
-            self._update_busy()
-            return False
-        return super().accept()
+    def commit_ready(self) -> bool:
+        """OK commits the result shown for the current settings; else "finishing..."
+        and it commits once the result arrives (the GUI stays live)."""
+        return not self.busy
+
+    def show_finishing(self) -> None:
+        self._update_busy()
+
+    def hurry(self) -> None:
+        if self._debounce.isActive():  # no reason to wait for the typing pause now
+            self._start()
+        self._update_busy()
 
     def commands(self) -> list[str]:
         mode, count, tol, method, cont = self.settings()
@@ -292,10 +273,3 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         return self.make_commands("remove_knots", "make_remove_knots",
                                   f"{amount}, method={method!r}, continuity={cont!r}")
 
-    def close(self) -> None:
-        if self.closed:
-            return
-        self._debounce.stop()
-        self._poll.stop()
-        self._executor.shutdown(wait=False)
-        super().close()

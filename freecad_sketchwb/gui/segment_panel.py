@@ -21,6 +21,12 @@ blue diamonds, kept through threshold and method changes (a proposed point
 within :data:`MATCH_FRACTION` of one gives way to it) and committed with the
 accepted ones; unchecking one removes it from the split.
 
+The segmentation runs in a worker thread (:mod:`.worker`): the list and the
+markers follow when it is done ("computing..." meanwhile, the list greyed), a
+threshold or method change drops the run in progress, proposals already made are
+shown at once (kept per method and threshold), and an OK pressed while one is
+computed commits once it is there.
+
 OK commits ``make_segment(source, accepted=[...], method, threshold)`` (edit
 mode: the object's Method, Threshold and AcceptedParameters) as one undo
 step; Cancel leaves the document untouched.
@@ -217,6 +223,10 @@ class SegmentTaskPanel(PreviewPanel):
         self._edit_accepted = None if accepted is None else [float(x) for x in accepted]
         self.params: list[float] = []
         self.proposal = None
+        self.proposal_key = None  # (method, threshold) of the proposal listed
+        self._proposals: dict = {}  # (method, threshold or None) -> Segmentation
+        self.proposal_job = self.worker("segmentation")
+        self.proposal_ms = float("nan")
 
         add_label(self.layout, f"Source: {s.description}\n{s.curve.n_poles} poles, degree {s.curve.degree} "
                                f"({s.conversion.describe()})")
@@ -265,13 +275,17 @@ class SegmentTaskPanel(PreviewPanel):
         self.finish_layout()
 
         select_text(self.method_combo, method, METHODS[0])
-        self.threshold_control.set_value(self.default_threshold() if threshold is None else float(threshold))
+        if threshold is not None:
+            self.threshold_control.set_value(float(threshold))
         self.method_combo.currentIndexChanged.connect(self._on_method)
         self.list.itemChanged.connect(self._on_item)
         self.all_button.clicked.connect(lambda: self._check_all(True))
         self.none_button.clicked.connect(lambda: self._check_all(False))
         self.add_button.clicked.connect(lambda: self.add_point(self.add_spin.value()))
-        self.refresh()
+        if threshold is None:
+            self._request_default()
+        else:
+            self.refresh()
 
     # ----------------------------------------------------------- inputs
     @property
@@ -283,7 +297,36 @@ class SegmentTaskPanel(PreviewPanel):
         return self.threshold_control.value
 
     def default_threshold(self) -> float:
-        return float(self.session.propose(self.method, None).threshold)
+        """The method's default threshold (computes the default proposal; in the GUI thread)."""
+        return float(self._propose(self.method, None).threshold)
+
+    def _propose(self, method: str, threshold):
+        key = (method, threshold)
+        if key not in self._proposals:
+            if len(self._proposals) > 256:
+                self._proposals.clear()
+            self._proposals[key] = self.session.propose(method, threshold)
+        return self._proposals[key]
+
+    def _request_default(self) -> None:
+        """Move the threshold to the method's default once the worker has it, then propose."""
+        method = self.method
+        if (method, None) in self._proposals:
+            self.set_threshold(float(self._proposals[(method, None)].threshold))
+            return
+        self.result_label.setText("computing the default threshold...")
+        self.list.setEnabled(False)
+        session = self.session
+        self.proposal_job.submit((method, None), lambda _r: session.propose(method, None), self._on_default)
+
+    def _on_default(self, key, seg, err, ms) -> None:
+        if self.closed or key[0] != self.method:
+            return
+        if err is not None:
+            self._refused(key, err)
+            return
+        self._proposals[key] = seg
+        self.set_threshold(float(seg.threshold))
 
     def set_threshold(self, value: float) -> None:
         """Move the slider and spin box to ``value``; the proposal follows."""
@@ -294,7 +337,7 @@ class SegmentTaskPanel(PreviewPanel):
         self.method_combo.setCurrentIndex(self.method_combo.findText(method))
 
     def _on_method(self, _index: int) -> None:
-        self.set_threshold(self.default_threshold())
+        self._request_default()
 
     def _on_item(self, item) -> None:
         if self._syncing:
@@ -332,9 +375,51 @@ class SegmentTaskPanel(PreviewPanel):
         return any(abs(r - u) <= self._tol for r in self.removed)
 
     def compute(self) -> None:
+        """A proposal made before is listed at once; else the worker makes it (:meth:`_on_proposal`)."""
+        key = (self.method, round(float(self.threshold), 9))
+        if key in self._proposals:
+            self.proposal_job.cancel()
+            self._show_proposal(key, self._proposals[key])
+            return
+        self.result_label.setText("computing the segmentation...")
+        self.list.setEnabled(False)
+        session = self.session
+        self._t_request = time.perf_counter()
+        self.proposal_job.submit(key, lambda _r: session.propose(*key), self._on_proposal)
+
+    def _refused(self, key, err) -> None:
+        from sketchwb_core.bspline import CurveError
+
+        self.proposal_key = key  # shown: the refusal (an OK waiting for it reports it)
+        self.valid = False
+        self.error_label.setText(str(err) if isinstance(err, CurveError) else f"{type(err).__name__}: {err}")
+        self.preview.clear()
+        self.result_label.setText("")
+        self.list.setEnabled(True)
+        self.result_arrived()
+
+    def _on_proposal(self, key, seg, err, ms) -> None:
+        if self.closed or key != (self.method, round(float(self.threshold), 9)):
+            return  # stale
+        self.proposal_ms = ms
+        if err is not None:
+            self._refused(key, err)
+            return
+        self._proposals[key] = seg
+        self.valid = True
+        if self.error_label.text() and not self.ok_pending:
+            self.error_label.setText("")
+        self._show_proposal(key, seg)
+        self.result_arrived()
+
+    def commit_ready(self) -> bool:
+        return self.proposal_key == (self.method, round(float(self.threshold), 9)) and not self.proposal_job.busy
+
+    def _show_proposal(self, key, seg) -> None:
         t0 = time.perf_counter()
-        seg = self.session.propose(self.method, self.threshold)
         self.proposal = seg
+        self.proposal_key = key
+        self.list.setEnabled(True)
         proposed = [float(x) for x in seg.params]
         if self._edit_accepted is not None:  # edit mode, first proposal: the object's list decides
             self.removed = [u for u in proposed if not any(abs(u - v) <= self._tol for v in self._edit_accepted)]

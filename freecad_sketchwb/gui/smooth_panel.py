@@ -4,8 +4,10 @@ The slider runs over the real levels ``0 .. FinestLevel`` of the source in
 steps of ``1 / STEPS_PER_LEVEL``; the spin box shows the same value.  Each
 change redraws the preview from the :class:`SmoothSession` built when the
 panel opened (a sparse product and a Coin field update: see ``last_step_ms``).
-The Hausdorff deviation from the source is computed once the slider rests
-(:data:`DEVIATION_DELAY_MS`).  OK commits ``make_smooth(...)`` (or, in edit
+The deviation from the source follows once the slider rests
+(:data:`DEVIATION_DELAY_MS`), computed in a worker thread: first the parametric
+upper bound (:func:`sketchwb_core.distance_certified.parametric_bound`, shown
+as "<= ... (bound)"), then the Hausdorff distance the object reports.  OK commits ``make_smooth(...)`` (or, in edit
 mode, the object's new Level and Continuity) as one undo step; Cancel leaves
 the document untouched.
 """
@@ -64,8 +66,19 @@ class SmoothTaskPanel(LevelPanel):
         self.last_step_ms = (time.perf_counter() - t0) * 1e3
         self.deviation_pending("the source")
 
-    def deviation_text(self) -> str:
-        d = self.session.deviation(self.level, self.continuity)
+    def deviation_work(self):
+        s, L, c = self.session, self.level, self.continuity
+
+        def work(report):
+            from sketchwb_core.distance_certified import parametric_bound
+
+            bound = parametric_bound(s.source, s.curve(L, c)).value  # Hausdorff <= parametric
+            report(f"Deviation from the source: \u2264 {bound:.4g} mm (bound; Hausdorff distance computing...)")
+            return s.deviation(L, c)
+
+        return work
+
+    def deviation_done(self, d) -> str:
         return f"Deviation from the source: {d:.4g} mm (Hausdorff)"
 
     # ----------------------------------------------------------- commit

@@ -7,7 +7,8 @@ levels ``0 .. FinestLevel`` in steps of ``1 / STEPS_PER_LEVEL``, each change
 recomputes :func:`sketchwb_core.splitting.smooth_segment` of the refit and redraws the
 smoothed segment (orange) in the 3D view, the neighbours staying as they are.
 The deviation from the original segment (the exact computation) follows once
-the slider rests (:data:`DEVIATION_DELAY_MS`).  OK commits
+the slider rests (:data:`DEVIATION_DELAY_MS`), in a worker thread, preceded by
+the parametric upper bound of the preview (shown as a bound).  OK commits
 ``make_smooth_segment(...)`` (edit mode: the object's Level and Continuity) as
 one undo step; Cancel leaves the document untouched.
 """
@@ -63,8 +64,20 @@ class SmoothSegmentTaskPanel(LevelPanel):
         self.last_step_ms = (time.perf_counter() - t0) * 1e3
         self.deviation_pending("the segment")
 
-    def deviation_text(self) -> str:
-        self.result = res = self.session.smooth(self.level, self.continuity)
+    def deviation_work(self):
+        s, L, c, new = self.session, self.level, self.continuity, self.preview_curve
+
+        def work(report):
+            from sketchwb_core.distance_certified import parametric_bound
+
+            bound = parametric_bound(s.segment, new).value
+            report(f"Deviation from the segment: \u2264 {bound:.4g} mm (bound; exact value computing...)")
+            return s.smooth(L, c)
+
+        return work
+
+    def deviation_done(self, res) -> str:
+        self.result = res
         return f"Deviation from the segment: {res.deviation:.4g} mm (at equal parameters)"
 
     def commands(self) -> list[str]:

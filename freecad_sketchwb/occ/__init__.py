@@ -13,10 +13,13 @@ Modules, by what they handle:
   edge (:func:`convert_edge` -> :class:`EdgeConversion`), :func:`to_edge`,
   :func:`split_edge`, and :func:`as_topods_edge` / :func:`wrap_like` between
   build123d, cadquery and raw edges.
-* :mod:`.shapes` - STEP, IGES and BREP files: :func:`read_shape`,
-  :func:`write_shape` (atomic, read back and checked), :func:`shape_format`,
+* :mod:`.shapes` - STEP, IGES and BREP files: :func:`read_shape` (the
+  reader's status and failed entities checked), :func:`write_shape` (atomic,
+  read back and checked, against a :func:`round_trip` of a reference shape if
+  given; :class:`ReadBackError`), :func:`shape_facts`, :func:`shape_format`,
   :func:`write_curves_step`; OpenCASCADE's console messages are captured.
-* :mod:`.topology` - queries on shapes: :func:`count_topology`,
+* :mod:`.topology` - queries on shapes: :func:`require_shape` (the null and
+  type check every entry point of the bridge makes), :func:`count_topology`,
   :func:`bounding_diagonal`, :func:`edge_records` (:class:`EdgeRecord`: an
   edge with its faces), :func:`face_index_map`, :func:`face_is_valid`,
   :func:`invalid_faces`.
@@ -51,9 +54,19 @@ from .rebuild import (
     replace_edges,
     surface_distances,
 )
-from .shapes import SHAPE_FORMATS, read_shape, shape_format, write_curves_step, write_shape
+from .shapes import (
+    SHAPE_FORMATS,
+    ReadBackError,
+    read_shape,
+    round_trip,
+    shape_facts,
+    shape_format,
+    write_curves_step,
+    write_shape,
+)
 from .topology import (
     EdgeRecord,
+    require_shape,
     bounding_diagonal,
     count_topology,
     edge_records,
@@ -68,6 +81,8 @@ __all__ = [
     "RebuiltEdge",
     "MAX_OCC_DEGREE",
     "SHAPE_FORMATS",
+    "ReadBackError",
+    "require_shape",
     "as_topods_edge",
     "wrap_like",
     "to_geometry",
@@ -77,6 +92,8 @@ __all__ = [
     "split_edge",
     "read_shape",
     "write_shape",
+    "round_trip",
+    "shape_facts",
     "shape_format",
     "count_topology",
     "bounding_diagonal",

@@ -99,15 +99,19 @@ def as_topods_edge(obj: Any) -> TopoDS_Edge:
     Raises
     ------
     CurveError
-        For anything that is not an edge (a wire, a face, a number ...).
+        For anything that is not an edge (a wire, a face, a number ...), and
+        for a null edge (``TopoDS_Edge()``, an edge object that wraps nothing):
+        OpenCASCADE would crash on it.
     """
     raw = getattr(obj, "wrapped", obj)
-    if isinstance(raw, TopoDS_Edge):
-        return raw
-    if isinstance(raw, TopoDS_Shape) and not raw.IsNull() and raw.ShapeType() == TopAbs_EDGE:
-        return TopoDS.Edge_s(raw)
+    if isinstance(raw, TopoDS_Shape) and raw.IsNull():
+        raise CurveError(
+            f"expected an edge, got a null {type(raw).__name__} (an empty shape that holds no edge)"
+        )
+    if isinstance(raw, TopoDS_Shape) and raw.ShapeType() == TopAbs_EDGE:
+        return raw if isinstance(raw, TopoDS_Edge) else TopoDS.Edge_s(raw)
     kind = type(obj).__name__
-    if isinstance(raw, TopoDS_Shape) and not raw.IsNull():
+    if isinstance(raw, TopoDS_Shape):
         kind = f"{kind} ({raw.ShapeType().name.replace('TopAbs_', '').lower()})"
     raise CurveError(
         f"expected an edge (build123d Edge, cadquery Edge or OCP TopoDS_Edge), got {kind}"
@@ -121,6 +125,7 @@ def wrap_like(edge: TopoDS_Edge, like: Any = None) -> Any:
     (``build123d.Edge``, ``cadquery.Edge``: called with the ``TopoDS_Edge``),
     or ``None`` / a raw ``TopoDS_Edge`` (the raw edge is returned).
     """
+    edge = as_topods_edge(edge)
     if like is None:
         return edge
     if isinstance(like, type):
@@ -288,6 +293,8 @@ class EdgeConversion:
 
 
 def edge_geometry(edge: TopoDS_Edge) -> tuple[Geom_Curve, float, float]:
+    """The untrimmed 3-D curve of an edge (location applied) and the edge's range on it."""
+    edge = as_topods_edge(edge)
     if BRep_Tool.Degenerated_s(edge):
         raise CurveError("the edge is degenerated (a point on a surface pole): it has no 3-D curve")
     crv = BRep_Tool.Curve_s(edge, 0.0, 0.0)  # location applied
@@ -415,7 +422,7 @@ def to_edge(curve: BSplineCurve) -> TopoDS_Edge:
     """
     geom = to_geometry(curve)
     mk = BRepBuilderAPI_MakeEdge(geom)
-    if not mk.IsDone():
+    if not mk.IsDone() or mk.Edge().IsNull():
         raise CurveError(f"OpenCASCADE could not make an edge of {curve!r} (error {mk.Error()})")
     return mk.Edge()
 
@@ -440,10 +447,13 @@ def split_edge(edge: Any, params: Sequence[float]) -> list[TopoDS_Edge]:
     if np.any(np.diff(cuts) <= 0):
         raise CurveError(f"split parameters must be distinct, got {cuts.tolist()}")
     fwd = TopoDS.Edge_s(e.Oriented(TopAbs_FORWARD))
-    verts = [TopExp.FirstVertex_s(fwd)]
+    ends = TopExp.FirstVertex_s(fwd), TopExp.LastVertex_s(fwd)
+    if any(v.IsNull() for v in ends):
+        raise CurveError("split_edge needs an edge with both end vertices; this one lacks one")
+    verts = [ends[0]]
     for c in cuts:
         verts.append(BRepBuilderAPI_MakeVertex(crv.Value(float(c))).Vertex())
-    verts.append(TopExp.LastVertex_s(fwd))
+    verts.append(ends[1])
     bounds = np.r_[u0, cuts, u1]
     pieces = []
     for k in range(bounds.size - 1):
@@ -451,7 +461,7 @@ def split_edge(edge: Any, params: Sequence[float]) -> list[TopoDS_Edge]:
         if g is crv:
             g = crv.Copy()
         mk = BRepBuilderAPI_MakeEdge(g, verts[k], verts[k + 1], g.FirstParameter(), g.LastParameter())
-        if not mk.IsDone():
+        if not mk.IsDone() or mk.Edge().IsNull():
             raise CurveError(f"OpenCASCADE could not make piece {k} of the split edge (error {mk.Error()})")
         piece = mk.Edge()
         if e.Orientation() == TopAbs_REVERSED:

@@ -46,7 +46,8 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from sketchwb_core.bspline import BSplineCurve, CurveError
 
-from .curves import curve_points, edge_geometry, int_array, real_array, to_geometry
+from .curves import as_topods_edge, curve_points, edge_geometry, int_array, real_array, to_geometry
+from .topology import require_shape
 
 __all__ = [
     "RebuiltEdge",
@@ -135,6 +136,8 @@ def _pcurve_gap(edge: TopoDS_Edge, face: TopoDS_Face, params: np.ndarray) -> flo
 def edge_gap(edge: TopoDS_Edge, faces: Sequence[TopoDS_Face]) -> float:
     """Largest distance between an edge's 3-D curve and its faces' surfaces
     along its pcurves (0 for an edge without faces); see :func:`rebuild_edge`."""
+    edge = as_topods_edge(edge)
+    faces = _faces(faces)
     if not faces:
         return 0.0
     crv, _, _ = edge_geometry(edge)
@@ -146,6 +149,11 @@ def edge_gap(edge: TopoDS_Edge, faces: Sequence[TopoDS_Face]) -> float:
     params = params[(params >= a) & (params <= b)]
     params = np.r_[np.linspace(a, b, 64), params]
     return max(_pcurve_gap(edge, f, params) for f in faces)
+
+
+def _faces(faces: Sequence[Any]) -> list[TopoDS_Face]:
+    """The faces, each checked (not null, a face) and downcast."""
+    return [require_shape(f, f"face {k}", TopAbs_FACE) for k, f in enumerate(faces, 1)]
 
 
 def _basis_surface(surf: Any) -> Any:
@@ -202,6 +210,7 @@ def surface_distances(
     distances of the points from the surface.
     """
     P = np.asarray(points, dtype=float)
+    face = require_shape(face, "face", TopAbs_FACE)
     surf = BRep_Tool.Surface_s(face)
     basis = _basis_surface(surf)
     if isinstance(basis, Geom_Plane):
@@ -230,6 +239,8 @@ def surface_distances(
 
 def edge_surface_distance(edge: TopoDS_Edge, faces: Sequence[TopoDS_Face], n: int = 200) -> float:
     """Largest geometric distance of an edge's 3-D curve from its faces' surfaces (samples)."""
+    edge = as_topods_edge(edge)
+    faces = _faces(faces)
     if not faces:
         return 0.0
     crv, a, b = edge_geometry(edge)
@@ -384,11 +395,15 @@ def rebuild_edge(old: TopoDS_Edge, faces: Sequence[TopoDS_Face], curve: BSplineC
     >>> new.gap < 1e-12
     True
     """
+    old = as_topods_edge(old)
+    faces = _faces(faces)
     geom = to_geometry(curve)
     fwd = TopoDS.Edge_s(old.Oriented(TopAbs_FORWARD))
     if any(BRep_Tool.IsClosed_s(fwd, f) for f in faces):
         raise CurveError("seam edges (where a closed surface meets itself) are not rebuilt")
     v1, v2 = TopExp.FirstVertex_s(fwd), TopExp.LastVertex_s(fwd)
+    if v1.IsNull() or v2.IsNull():
+        raise CurveError("the edge to rebuild lacks an end vertex")
     a, b = geom.FirstParameter(), geom.LastParameter()
     for v, u, name in ((v1, a, "first"), (v2, b, "last")):
         d = BRep_Tool.Pnt_s(v).Distance(geom.Value(u))
@@ -396,7 +411,7 @@ def rebuild_edge(old: TopoDS_Edge, faces: Sequence[TopoDS_Face], curve: BSplineC
         if d > tv:
             raise CurveError(f"the new curve's {name} point is {d:.3g} from the edge's vertex (tolerance {tv:.3g})")
     mk = BRepBuilderAPI_MakeEdge(geom, v1, v2, a, b)
-    if not mk.IsDone():
+    if not mk.IsDone() or mk.Edge().IsNull():
         raise CurveError(f"OpenCASCADE could not make the new edge on the old vertices (error {mk.Error()})")
     new = mk.Edge()
     builder = BRep_Builder()
@@ -477,32 +492,45 @@ def replace_edges(shape: TopoDS_Shape, replacements: dict[int, tuple[TopoDS_Edge
     >>> occ.count_topology(out), occ.invalid_faces(out)
     ({'edges': 12, 'faces': 6}, [])
     """
+    shape = require_shape(shape)
     if not replacements:
         return shape
-    rs = BRepTools_ReShape()
-    for old, new in replacements.values():
-        rs.Replace(old.Oriented(TopAbs_FORWARD), new.Oriented(TopAbs_FORWARD))
+    rs = _reshaper(replacements)
     try:
-        return rs.Apply(shape)
+        out = rs.Apply(shape)
     except Exception as err:
         raise CurveError(f"OpenCASCADE could not rebuild the shape: {err}") from err
+    if out.IsNull():
+        raise CurveError("OpenCASCADE rebuilt the shape into an empty one")
+    return out
+
+
+def _reshaper(replacements: dict[int, tuple[TopoDS_Edge, TopoDS_Edge]]) -> BRepTools_ReShape:
+    """A ``BRepTools_ReShape`` holding the replacements, each edge checked first."""
+    rs = BRepTools_ReShape()
+    for key, (old, new) in replacements.items():
+        old = require_shape(old, f"old edge {key}", TopAbs_EDGE)
+        new = require_shape(new, f"new edge {key}", TopAbs_EDGE)
+        rs.Replace(old.Oriented(TopAbs_FORWARD), new.Oriented(TopAbs_FORWARD))
+    return rs
 
 
 def faces_after(shape: TopoDS_Shape, replacements: dict[int, tuple[TopoDS_Edge, TopoDS_Edge]],
                 faces: Sequence[TopoDS_Face]) -> list[TopoDS_Shape]:
     """The given faces rebuilt with the replacements (to check them one by one)."""
-    rs = BRepTools_ReShape()
-    for old, new in replacements.values():
-        rs.Replace(old.Oriented(TopAbs_FORWARD), new.Oriented(TopAbs_FORWARD))
-    return [rs.Apply(f) for f in faces]
+    require_shape(shape)
+    rs = _reshaper(replacements)
+    return [rs.Apply(f) for f in _faces(faces)]
 
 
 def new_edges_of_faces(shape: TopoDS_Shape, face_indices: Sequence[int], new_edges: dict[int, TopoDS_Edge]) -> list[int]:
     """Keys of ``new_edges`` whose edge bounds one of the given faces of ``shape``."""
     fm = TopTools_IndexedMapOfShape()
-    TopExp.MapShapes_s(shape, TopAbs_FACE, fm)
+    TopExp.MapShapes_s(require_shape(shape), TopAbs_FACE, fm)
     found = []
     for i in face_indices:
+        if not 1 <= i <= fm.Extent():
+            raise CurveError(f"face index {i} is not in the shape's range 1..{fm.Extent()}")
         em = TopTools_IndexedMapOfShape()
         TopExp.MapShapes_s(fm.FindKey(i), TopAbs_EDGE, em)
         for key, e in new_edges.items():

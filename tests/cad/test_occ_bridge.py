@@ -344,28 +344,92 @@ def test_failed_write_leaves_an_existing_file_alone(tmp_path, monkeypatch):
     path = tmp_path / "out.step"
     path.write_text("precious\n")
 
-    def broken_read(p):
+    def broken_read(p, fmt, name):
         raise CurveError("simulated read-back failure")
 
-    monkeypatch.setattr(occ.shapes, "read_shape", broken_read)  # write_shape reads back through it
+    monkeypatch.setattr(occ.shapes, "_read_file", broken_read)  # write_shape reads back through it
     with pytest.raises(CurveError, match="simulated"):
         occ.write_shape(bd.Box(1, 1, 1).wrapped, path)
     assert path.read_text() == "precious\n"
     assert os.listdir(tmp_path) == ["out.step"]
 
 
-def test_write_curves_step_writes_one_edge_per_curve(tmp_path):
-    curves = [random_curve(seed=s, dim=d) for s, d in ((1, 2), (2, 3), (3, 2))]
-    path = tmp_path / "curves.step"
-    occ.write_curves_step(curves, path)
-    back = occ.read_shape(path)
-    recs = occ.edge_records(back)
-    assert len(recs) == 3
-    # each written curve is one of the edges (STEP keeps 15+ significant digits)
-    got = [occ.convert_edge(r.edge).curve for r in recs]
-    for c in curves:
-        u = np.linspace(*c.domain, 51)
-        best = min(np.abs(g(np.linspace(*g.domain, 51)) - as3(c(u))).max() for g in got)
-        assert best <= 1e-9 * np.abs(c.poles).max()
-    with pytest.raises(CurveError, match="STEP"):
-        occ.write_curves_step(curves, tmp_path / "curves.iges")
+def _edges_added_twice():
+    """A box with two of its edges also added as free edges: one shape to OpenCASCADE
+    (12 distinct edges), but STEP writes the free copies apart, so it reads back with more."""
+    import build123d as bd
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    box = bd.Box(1, 2, 3).wrapped
+    comp, builder = TopoDS_Compound(), BRep_Builder()
+    builder.MakeCompound(comp)
+    builder.Add(comp, box)
+    for rec in occ.edge_records(box)[:2]:
+        builder.Add(comp, rec.edge)
+    return comp
+
+
+def test_write_shape_compares_with_the_references_own_round_trip(tmp_path):
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
+
+    comp = _edges_added_twice()
+    assert (count(comp, TopAbs_EDGE), count(comp, TopAbs_FACE)) == (12, 6)
+    # OpenCASCADE itself does not round-trip it through STEP
+    plain = tmp_path / "plain.step"
+    w = STEPControl_Writer()
+    w.Transfer(comp, STEPControl_AsIs)
+    w.Write(str(plain))
+    r = STEPControl_Reader()
+    r.ReadFile(str(plain))
+    r.TransferRoots()
+    own = (count(r.OneShape(), TopAbs_EDGE), count(r.OneShape(), TopAbs_FACE))
+    assert own[0] > 12 and own[1] == 6
+    path = tmp_path / "out.step"
+    with pytest.raises(occ.ReadBackError, match=f"reads back with {own[0]} edges and 6 faces instead of 12 and 6"):
+        occ.write_shape(comp, path)
+    assert sorted(os.listdir(tmp_path)) == ["plain.step"]  # nothing written, no temp file
+    info = occ.write_shape(comp, path, reference=comp)  # compared with the same round trip: accepted
+    assert (info["edges"], info["faces"]) == own == (info["expected"]["edges"], info["expected"]["faces"])
+    assert sorted(os.listdir(tmp_path)) == ["out.step", "plain.step"]
+
+
+def test_write_shape_names_the_faces_that_became_invalid(tmp_path):
+    import build123d as bd
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.GeomAPI import GeomAPI_PointsToBSpline
+
+    box = bd.Box(1, 2, 3).wrapped
+    rec = occ.edge_records(box)[0]
+    v1, v2 = TopExp.FirstVertex_s(rec.edge), TopExp.LastVertex_s(rec.edge)
+    a, b = np.array(BRep_Tool.Pnt_s(v1).Coord()), np.array(BRep_Tool.Pnt_s(v2).Coord())
+    pts = TColgp_Array1OfPnt(1, 5)
+    for i, t in enumerate(np.linspace(0.0, 1.0, 5), 1):  # bulges off both faces, no pcurves
+        pts.SetValue(i, gp_Pnt(*(a + t * (b - a) + np.array([0.3, 0.3, 0.0]) * math.sin(math.pi * t))))
+    bulge = BRepBuilderAPI_MakeEdge(GeomAPI_PointsToBSpline(pts).Curve(), v1, v2).Edge()
+    bad = occ.replace_edges(box, {rec.index: (rec.edge, bulge)})
+    m = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(bad, TopAbs_FACE, m)
+    broken = [i for i in range(1, m.Extent() + 1) if not BRepCheck_Analyzer(m.FindKey(i)).IsValid()]
+    assert len(broken) == 2 and BRepCheck_Analyzer(box).IsValid()
+    path = tmp_path / "out.brep"
+    with pytest.raises(occ.ReadBackError) as info:
+        occ.write_shape(bad, path, reference=box)
+    assert f"faces {broken[0]}, {broken[1]}) fail BRepCheck" in str(info.value)
+    assert info.value.written["invalid_faces"] == broken and info.value.expected["invalid_faces"] == []
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("target", ["folder", "pipe", "missing folder"])
+def test_write_shape_refuses_what_is_not_a_file(tmp_path, target):
+    import build123d as bd
+
+    path = tmp_path / "no" / "x.brep" if target == "missing folder" else tmp_path / "d.step"
+    if target == "folder":
+        path.mkdir()
+    elif target == "pipe":
+        os.mkfifo(path)
+    before = sorted(os.listdir(tmp_path))
+    with pytest.raises(CurveError, match="cannot write"):
+        occ.write_shape(bd.Box(1, 1, 1).wrapped, path)
+    assert sorted(os.listdir(tmp_path)) == before  # the pipe or folder is still there, no temp file

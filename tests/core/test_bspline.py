@@ -96,3 +96,117 @@ def test_curves_are_immutable():
     c = BSplineCurve(3, uniform_knots(1), np.zeros((4, 2)))
     with pytest.raises(ValueError):
         c.poles[0, 0] = 1.0
+
+
+# ------------------------------------------------------------------ magnitudes
+def test_documented_examples_run():
+    import doctest
+
+    import sketchwb_core.bspline as mod
+
+    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+    assert result.attempted >= 2 and result.failed == 0
+
+
+@pytest.mark.parametrize("value", [3.0, 1.0, 0.75, 1e300, 1.7e308, 1e-300, 5e-324, -6.0])
+def test_magnitude_scale_is_the_power_of_two_just_below(value):
+    from sketchwb_core.bspline import magnitude_scale
+
+    s = magnitude_scale([value, 0.0])
+    k = np.log2(s)
+    assert k == int(k)  # a power of two
+    if abs(value) >= 2.0**-1022:
+        assert 1.0 <= abs(value) / s < 2.0
+    else:  # subnormal: the smallest normal power of two, so that 1 / s is finite (and exact)
+        assert s == 2.0**-1022 and np.isfinite(1.0 / s) and (value / s) * s == value
+    assert magnitude_scale([0.0, 0.0]) == 1.0 and magnitude_scale([]) == 1.0
+
+
+def test_norms_and_diagonals_do_not_overflow():
+    from sketchwb_core.bspline import bounding_diagonal, row_norms, scale_back
+
+    v = np.array([[3.0, 4.0], [1.0, 0.0]])
+    big = 2.0**1000
+    assert np.array_equal(row_norms(v * big), row_norms(v) * big)  # 5 * 2**1000 is finite
+    assert bounding_diagonal(v * big) == bounding_diagonal(v) * big
+    assert bounding_diagonal([[-1.5e308, 0.0], [1.5e308, 0.0]]) == float("inf")  # beyond the range: inf, honestly
+    with pytest.raises(CurveError, match="not finite"):
+        scale_back([1e300], 1e10, "the result")
+
+
+def test_scaled_curves_and_points():
+    rng = np.random.default_rng(4)
+    c = random_curve(rng, weights=True)
+    s = c.scaled(2.0**-700)
+    u = np.linspace(*c.domain, 33)
+    assert np.array_equal(s(u), c(u) * 2.0**-700)  # weights scaled by a power of two inside: the same curve
+    assert not c.is_point()
+    P = BSplineCurve(2, [0, 0, 0, 1, 1, 1], np.full((3, 2), 1e200))
+    assert P.is_point() and P.extent == 0.0
+    near = BSplineCurve(1, [0, 0, 1, 1], [[1e5, 0.0], [1e5 + 1e-9, 0.0]])
+    assert near.is_point()  # 1e-14 of its magnitude apart: rounding
+    assert not BSplineCurve(1, [0, 0, 1, 1], [[1e5, 0.0], [1e5 + 1e-3, 0.0]]).is_point()
+
+
+def test_subnormal_knot_spans_are_refused():
+    # the basis functions divide by the spans: on a subnormal one every value is NaN
+    with pytest.raises(CurveError, match="knot spans must be 0 or at least"):
+        BSplineCurve(2, [0, 0, 0, 1e-310, 1e-310, 1e-310], [[0, 0], [1, 0], [0, 1]])
+    tiny = BSplineCurve(2, [0, 0, 0, 1e-30, 1e-30, 1e-30], [[0, 0], [1, 0], [0, 1]])
+    assert np.all(np.isfinite(tiny(np.linspace(0, 1e-30, 9))))
+
+
+# ------------------------------------------------- extreme parameter ranges (fuzz)
+@pytest.mark.parametrize("knots", [
+    [0, 0, 3.33e299, 6.67e299, 1e300, 1e300],   # tests/fuzz test_remove_knots_tol: LinAlgError in the refit
+    [1e300, 1e300, 1.5e300, 2e300, 2e300],
+    [0, 0, 1e-300 / 3, 2e-300 / 3, 1e-300, 1e-300],  # "data must be finite" in the certified distance
+    [-1e31, -1e31, 0, 1, 1],
+])
+def test_extreme_parameter_ranges_are_refused_in_one_line(knots):
+    n = len(knots) - 2
+    poles = np.zeros((n, 2))
+    poles[-1, 1] = 1e20
+    with pytest.raises(CurveError, match=r"knots must lie within|parameter range .* is shorter") as err:
+        BSplineCurve(1, knots, poles)
+    assert "\n" not in str(err.value) and "reparametrise" in str(err.value)
+
+
+def test_parameter_ranges_at_the_limits_are_accepted():
+    for a, b in [(0.0, 1e30), (-1e30, 1e30), (0.0, 1e-30), (5.0, 5.0 + 1e-6)]:
+        c = BSplineCurve(1, [a, a, b, b], [[0, 0], [1, 1]])
+        assert np.all(np.isfinite(c(np.linspace(a, b, 5))))
+
+
+def test_rational_weights_far_apart_split_to_finite_curves():
+    # tests/fuzz test_split_curve: weights 1 and 1.8e288 with a pole at 1e20 overflowed
+    # the homogeneous form (w P) of knot insertion: the segment had infinite poles
+    from sketchwb_core.splitting import split_curve
+
+    n = 19
+    P = np.zeros((n, 3))
+    P[-1, 2] = 1e20
+    w = np.ones(n)
+    w[-1] = 1.7976931348623158e288
+    c = BSplineCurve(1, uniform_knots(n - 1, 1), P, w)
+    for cuts in ([], [0.5], [0.97, 0.3]):
+        segs = split_curve(c, cuts)
+        assert len(segs) == len(cuts) + 1
+        for s in segs:
+            assert np.all(np.isfinite(s.poles)) and np.all(np.isfinite(s.weights)) and np.all(s.weights > 0)
+            u = np.linspace(*s.domain, 7)
+            assert np.allclose(s(u), c(u), rtol=1e-12, atol=1e20 * 1e-12)
+
+
+def test_weights_that_cannot_be_evaluated_are_refused():
+    with pytest.raises(CurveError, match="weights span"):
+        BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [1e300, 1e300]], [1e-300, 1e300])
+
+
+def test_ordinary_rational_curves_keep_their_weights_through_insertion():
+    from sketchwb_core.knot_insertion import homogeneous, insert_knot
+
+    c = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[1, 0], [1, 1], [0, 1]], [1, 0.5**0.5, 1])
+    assert np.array_equal(homogeneous(c)[:, -1], c.weights)
+    d = insert_knot(c, 0.5)
+    assert d.weights[0] == 1.0 and d.weights[-1] == 1.0

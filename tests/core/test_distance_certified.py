@@ -10,10 +10,12 @@ from sketchwb_core.distance_certified import (
     refined_hausdorff_distance,
     local_distances,
     refined_one_sided_distance,
+    hausdorff_bound,
     parametric_bound,
     project_points,
 )
 from oracles import cox_de_boor
+from sketchwb_core.fitting import fit_stroke
 
 
 def pts(c: BSplineCurve, x):
@@ -127,6 +129,43 @@ def test_offset_segments_and_one_sided_distances():
     assert refined_one_sided_distance(a, b).value == pytest.approx(0.1, abs=1e-12)
     assert refined_one_sided_distance(b, a).value == pytest.approx(np.hypot(1.0, 0.1), rel=1e-12)
     assert refined_hausdorff_distance(a, b).value == pytest.approx(np.hypot(1.0, 0.1), rel=1e-12)
+
+
+@pytest.mark.parametrize("p, q, seed, rational", [(1, 1, 0, False), (2, 3, 1, False), (3, 3, 2, False),
+                                                  (3, 5, 3, False), (5, 4, 4, False), (3, 3, 6, False),
+                                                  (2, 3, 7, True), (3, 3, 8, True)])
+def test_hull_bound_is_certified_against_brute_force(p, q, seed, rational):
+    """The hull bound is never below brute force, and within its accuracy of it."""
+    a, b = pair(p, q, seed, rational=rational)
+    _, haus = brute(a, b)
+    r = hausdorff_bound(a, b, 1e-6)
+    assert r.value >= haus * (1 - 1e-12)
+    assert r.value <= haus * (1 + (1e-4 if p == 1 else 1e-6))
+    assert r.lower <= r.value
+    loose = hausdorff_bound(a, b, 1e-2)
+    assert haus * (1 - 1e-12) <= loose.value <= haus * 1.0101
+
+
+def test_hull_bound_on_closed_and_self_approaching_curves():
+    """Where the nearest point jumps: a closed circle's seam, and a hairpin whose legs
+    are closer to each other than to their smoothed copy."""
+    t = np.linspace(0, 2 * np.pi, 200)
+    rng = np.random.default_rng(3)
+    for X in (np.c_[np.cos(t), np.sin(t)] * 3.0,
+              np.c_[np.r_[np.linspace(0, 10, 100), np.linspace(10, 0, 100)], np.r_[np.zeros(100), np.full(100, 0.3)]]):
+        a = fit_stroke(X + rng.normal(0, 0.01, X.shape), level=5).curve
+        b = fit_stroke(X, level=3).curve
+        _, haus = brute(a, b)
+        r = hausdorff_bound(a, b, 1e-6)
+        # (the brute force's polyline overshoots by ~1e-9 where the maximum sits at a closed curve's end)
+        assert haus * (1 - 1e-7) <= r.value <= haus * (1 + 1e-6)
+
+
+def test_hull_bound_of_a_reparametrised_copy_is_zero():
+    a = BSplineCurve(3, [0, 0, 0, 0, 1, 2, 2, 2, 2], [[0, 0], [1, 2], [2, -1], [3, 1], [4, 0]])
+    assert hausdorff_bound(a, a).value == 0.0
+    b = BSplineCurve(3, a.knots * 5.0, a.poles)  # another domain, the same geometry
+    assert hausdorff_bound(a, b).value < 1e-10
 
 
 def test_rational_circle_against_exact_distance():

@@ -63,7 +63,7 @@ def test_three_dimensional_points():
 
 
 def test_empty_spans_are_filled_smoothly():
-    X = np.r_[np.c_[np.linspace(0, 1, 60), np.zeros(60)], [[4.0, 0.0], [5.0, 0.0]]]
+    X = np.r_[np.c_[np.linspace(0, 1, 62), np.zeros(62)], [[4.0, 0.0], [5.0, 0.0]]]  # 64: two a span at level 5
     fit = fit_stroke(X, level=5)
     assert fit.regularised
     assert np.all(np.isfinite(fit.curve.poles))

@@ -1,6 +1,7 @@
 """Knot removal: exactness, the tolerance, end conditions, methods, errors."""
 
 from types import SimpleNamespace
+import warnings
 
 import numpy as np
 import pytest
@@ -171,7 +172,7 @@ def test_rational_curves_take_the_standard_method():
 def test_optimal_method_plugs_in_through_the_registry(monkeypatch):
     calls = []
 
-    def fake_optimal(crv, knot=None):
+    def fake_optimal(crv, knot=None, **budget):
         # a stand-in for sketchwb_core.optimal_knots.optimal_removal: the remaining knots, the L2 refit
         calls.append(knot)
         t = np.array(crv.knots)
@@ -210,3 +211,49 @@ def test_bad_arguments():
         lsq_refit(line, [0, 0, 1, 1], "C1")
     with pytest.raises(CurveError, match="span the curve's domain"):
         lsq_refit(line, [0, 0, 2, 2])
+
+
+# ------------------------------------------------ inputs the fuzz suite found
+FUZZ_POLES = [[0, 0], [0, 0], [0, 0], [0, 1e20]]
+
+
+def test_fuzz_knots_at_1e300_are_refused_up_front():
+    # tests/fuzz test_remove_knots_tol: LinAlgError "the normal equations of the refit are
+    # singular" (lsq, C0, tol 0) and scipy's "data must be finite" in the certified distance
+    from sketchwb_core.bspline import BSplineCurve, CurveError
+
+    with pytest.raises(CurveError, match="knots must lie within") as err:
+        BSplineCurve(1, [0, 0, 3.33e299, 6.67e299, 1e300, 1e300], FUZZ_POLES)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("length", [1.0, 1e30, 1e-30])
+@pytest.mark.parametrize("method", ["lsq", "standard", "auto"])
+@pytest.mark.parametrize("continuity", ["C0", "C1"])
+@pytest.mark.parametrize("tol", [0.0, 1e-6, 0.05])
+def test_fuzz_curve_reparametrised_gives_checked_results(length, method, continuity, tol):
+    # the same curve on ranges at the limits: a result within tol (the "auto"/C1 case ran
+    # the knot mover on too few poles and raised TypeError before)
+    from sketchwb_core.bspline import BSplineCurve
+
+    c = BSplineCurve(1, [0, 0, length / 3, 2 * length / 3, length, length], FUZZ_POLES)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = remove_knots(c, tol=tol * 1e20, method=method, continuity=continuity)
+    out = res.curve
+    assert np.all(np.isfinite(out.poles)) and out.n_poles <= c.n_poles
+    assert res.max_deviation <= tol * 1e20 * (1 + 1e-9)
+    assert np.allclose(out(out.domain[0]), c(0.0), atol=1e8) and np.allclose(out(out.domain[1]), c(length), atol=1e8)
+
+
+def test_refit_never_raises_numpy_errors():
+    from sketchwb_core.bspline import BSplineCurve, CurveError
+    from sketchwb_core.refit import Refitter
+
+    c = BSplineCurve(1, [0, 0, 1 / 3, 2 / 3, 1, 1], FUZZ_POLES)
+    f = Refitter(c, 1)
+    assert f.move(np.array([0, 0, 1, 1.0])) is None  # too few poles for C1 ends: None, not TypeError
+    try:
+        f.fit(np.array([0, 0, 1e-17, 2e-17, 1, 1.0]))
+    except CurveError as err:
+        assert "\n" not in str(err)

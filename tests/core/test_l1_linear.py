@@ -303,7 +303,7 @@ def test_bad_input_is_refused_clearly(method, kwargs, match):
 @pytest.mark.parametrize(
     "f, a, b, match",
     [
-        (np.log, 0.0, 1.0, r"not finite on \[0, 1\]: f\(0\) = -inf"),
+        (np.log, 0.0, 1.0, r"not finite on \[0, 1\]: at x = 0 it is -inf"),
         (lambda x: 1 / x, -1.0, 1.0, r"not finite"),
         (lambda x: np.sqrt(x), -1.0, 1.0, r"not finite.*nan"),
         (lambda x: [1.0, 2.0], 0.0, 1.0, r"one number per x"),

@@ -75,7 +75,7 @@ def test_smooth_any_curve(cont):
 def test_smooth_rational_curve_by_refit():
     s = np.sqrt(0.5)
     c = BSplineCurve(2, [0, 0, 0, 1, 1, 1], [[1, 0], [1, 1], [0, 1]], [1, s, 1])
-    r = smooth(c, 3.0, "C1")
+    r = smooth(c, 3.0, "C1", allow_more_poles=True)  # 3 poles: level 3 (11 poles) only when asked
     assert r.refit_deviation < 1e-6
     p = r.curve(np.linspace(0, 1, 100))
     assert np.abs(np.linalg.norm(p, axis=1) - 1).max() < 1e-5
@@ -122,9 +122,9 @@ def test_hausdorff_of_offset_circles():
 def test_negative_levels_count_down_from_the_finest():
     c = nonuniform_curve(3, seed=4)
     n = Multiresolution.of_curve(c).multires.finest
-    r = smooth(c, -1.5, "C1")
+    r = smooth(c, -1.5, "C1", allow_more_poles=True)  # the refit's levels: more poles than the 13 of c
     assert r.level == n - 1.5 and r.finest_level == n
-    assert np.array_equal(r.curve.poles, smooth(c, n - 1.5, "C1").curve.poles)
+    assert np.array_equal(r.curve.poles, smooth(c, n - 1.5, "C1", allow_more_poles=True).curve.poles)
     assert smooth(c, -100, "C0").level == 0.0
     assert resolve_level(-1, 6) == 5 and resolve_level(-100, 6) == 0.0 and resolve_level(2.5, 6) == 2.5
     with pytest.raises(CurveError, match=r"level must be a finite number in \[0, 6\] or negative .* "
@@ -139,7 +139,7 @@ def test_negative_levels_count_down_from_the_finest():
 def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
     c = nonuniform_curve(3, seed=2)
     tol = 0.05 * np.ptp(c.poles, axis=0).max()
-    res = smooth_to_tolerance(c, tol, "C1")
+    res = smooth_to_tolerance(c, tol, "C1", allow_more_poles=True)  # the capped level 3 is out of tol
     mr = Multiresolution.of_curve(c).multires
     u = np.linspace(*c.domain, 30001)
 
@@ -149,8 +149,10 @@ def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
     assert res.deviation <= tol and dist(res.level) <= tol * 1.001
     # a little coarser is out of tolerance (the search stops within 2**-SEARCH_BISECTIONS of a level)
     assert res.level == 0 or dist(max(0.0, res.level - 2.0 ** -(SEARCH_BISECTIONS - 1))) > tol
-    assert res.deviation == pytest.approx(estimate_hausdorff_distance(res.curve, c))
-    fixed = smooth_to_tolerance(c, tol, "C1", level=-1)
+    # the reported deviation is certified from above, within 0.1 % (dense samples: from below)
+    est = estimate_hausdorff_distance(res.curve, c)
+    assert est * (1 - 1e-12) <= res.deviation <= est * (1 + 2e-3)
+    fixed = smooth_to_tolerance(c, tol, "C1", level=-1, allow_more_poles=True)
     assert fixed.level == mr.finest - 1
     with pytest.raises(CurveError, match="tolerance must be a finite number > 0, got 0"):
         smooth_to_tolerance(c, 0)
@@ -173,3 +175,22 @@ def test_grid_distance_estimate_is_the_parametric_distance_on_its_grid():
     assert est(other) == np.linalg.norm(other(u) - c(u), axis=1).max()
     assert est(other) == pytest.approx(estimate_parametric_distance(other, c), rel=1e-3)
     assert GridDistanceEstimate(c, 10**6).params.size == 400_000
+
+
+def test_extreme_weights_and_subnormal_poles_are_smoothed():
+    """Inputs the fuzz suite found: a weight of 1.5e56 (no finite Bezier-hull bound: the
+    deviation falls back to sampling) and a subnormal pole (2.2e-316: its scale's inverse
+    must stay finite).  Both curves are a point but for one pole: the result is finite and
+    its deviation finite and at most the pole's size."""
+    k1 = [0.0] * 5 + [0.25, 0.28125] + [0.375] * 4 + [0.5] * 4 + [0.75] * 3 + [1.0] * 5
+    P = np.zeros((18, 2))
+    P[-1, 1] = 1e-150
+    w = np.ones(18)
+    w[6] = 1.4774707911593336e56
+    k2 = [0.0] * 5 + [0.001] * 3 + list(np.linspace(0.18, 0.95, 10)) + [1.0] * 5
+    Q = np.zeros((18, 2))
+    Q[-1, 1] = 2.22044603e-316
+    for c, size in ((BSplineCurve(4, k1, P, w), 1e-150), (BSplineCurve(4, k2, Q), 2.22044603e-316)):
+        r = smooth(c, 0, "none")
+        assert np.all(np.isfinite(r.curve.poles)) and np.isfinite(r.deviation)
+        assert 0.0 <= r.deviation <= size * (1 + 1e-9)

@@ -9,11 +9,31 @@ clicks OK or Cancel.  It checks the document after each step (objects, undo
 stack, the source untouched), measures the Smooth slider step on a curve with
 2**10 + 3 = 1027 poles, and saves screenshots.
 
+No step waits a fixed time: each waits for the condition it checks
+(:meth:`GuiTest.wait_until`, a generous timeout, the time it took logged), and
+:meth:`GuiTest.settle` waits until every open sketchwb panel shows the current
+inputs and no readout worker runs.  User actions (commands, clicks, widget
+changes: :meth:`GuiTest.user`) are delivered from the event loop, as Qt
+delivers real ones.  A heartbeat (a 10 ms ``QTimer``) records the longest
+event-loop gap during each step, per kind of action (:data:`GAP_KINDS`), in
+wall-clock time and in CPU time of the GUI thread: a step that drives a
+command fails when an input (or what the panel does after it: its timers, its
+workers' results) kept the GUI thread computing for more than
+:data:`MAX_GAP_MS` between two loop passes (with SKETCHWB_GUI_WALL_GAPS=1 the
+wall-clock gap is checked too, for an unloaded machine; with
+SKETCHWB_GUI_STRICT_GAPS=1 panel opening, OK and strokes as well).  The test's
+own work between actions is not counted (every wait restarts the heartbeat;
+:meth:`GuiTest.offloop`).  The gaps are printed as ``loop gap`` lines and
+written to the result file.
+Steps needing the shared data (``$SKETCHWB_SHARED_DATA``, else
+``../shared/data`` beside the checkout) skip with a message when it is absent.
+
 FreeCAD's own exit status says nothing about the script, so the outcome goes
 to a JSON file ($SKETCHWB_GUI_RESULT) that the shell script checks; the log
 goes to $SKETCHWB_SCREENSHOTS/gui_test.log next to the screenshots.
 """
 
+import contextlib
 import json
 import math
 import os
@@ -47,6 +67,86 @@ RESULT = os.environ.get("SKETCHWB_GUI_RESULT", os.path.join(SHOTS, "result.json"
 STEP_BUDGET_MS = 30.0
 TIMING_LEVEL = 10  # 2**10 + 3 = 1027 poles
 TIMING_STEPS = 80
+#: A step driving a command fails when the event loop was blocked longer than this (the goal: 100 ms).
+MAX_GAP_MS = 250.0
+HEARTBEAT_MS = 10
+#: Generous: a loaded 2-core machine; the time each wait took is logged.
+WAIT_TIMEOUT_S = 120.0
+#: Steps that set the test up (documents, data, FreeCAD's own save) rather than drive a command:
+#: their longest gap is printed, not checked.
+GAP_EXEMPT = frozenset({"step_icons", "step_startup", "step_activate", "step_scene", "step_save_reopen",
+                        "steps_workbench.step_wb_scene", "steps_workbench.step_wb_save_reopen",
+                        "steps_workbench.step_wb_old_document"})
+
+
+def shared_data_dir():
+    """``$SKETCHWB_SHARED_DATA`` (when set, only it), else ``../shared/data`` beside the checkout; None if absent."""
+    env = os.environ.get("SKETCHWB_SHARED_DATA")
+    path = env if env else os.path.join(os.path.dirname(ROOT), "shared", "data")
+    return path if os.path.isdir(path) else None
+
+
+class Skip(Exception):
+    """Raised by a step that cannot run here (the message says why)."""
+
+
+#: Kinds of event-loop block the heartbeat tells apart.  "input": a widget change, a click in the view,
+#: Cancel, and everything the panel does afterwards (its timers, the results of its workers
+#: arriving): checked against MAX_GAP_MS.  "open" (a command building its panel), "commit" (OK
+#: running make_x and the recompute), "stroke" (pen events replayed into the Sketch stroke panel)
+#: and "setup" (the test's own document set-up): printed; checked too with SKETCHWB_GUI_STRICT_GAPS=1.
+GAP_KINDS = ("input", "open", "commit", "stroke", "setup")
+STRICT_GAPS = os.environ.get("SKETCHWB_GUI_STRICT_GAPS", "") not in ("", "0")
+#: Check the wall-clock gaps too (meaningful on an unloaded machine; under load the OS
+#: scheduler stretches every gap, whatever the code does).
+WALL_GAPS = os.environ.get("SKETCHWB_GUI_WALL_GAPS", "") not in ("", "0")
+
+
+class Heartbeat:
+    """A 10 ms timer: the longest gap between its ticks is the longest time the event loop was
+    blocked, kept per kind of action (:data:`GAP_KINDS`), both in wall-clock time and in CPU
+    time of the GUI thread over the gap.  The CPU time is what the code run from the loop cost
+    (the same on a loaded machine, where the wall-clock gap also holds the time the OS gave to
+    other processes); a wall-clock gap much longer than its CPU time while a worker runs is the
+    GUI thread waiting for the GIL (or the machine's load)."""
+
+    def __init__(self):
+        self.timer = QtCore.QTimer()
+        self.timer.setInterval(HEARTBEAT_MS)
+        self.timer.timeout.connect(self._tick)
+        self.reset()
+
+    def reset(self, what=""):
+        self.resume()
+        self.worst = {}  # kind -> (wall seconds, action)
+        self.worst_cpu = {}  # kind -> (GUI-thread CPU seconds, action)
+        self.kind, self.action = "setup", what
+        self.long = []  # (wall seconds, cpu seconds, kind, action) over 100 ms
+
+    @property
+    def max_gap(self):
+        return max((v[0] for v in self.worst.values()), default=0.0)
+
+    def _record(self, gap, cpu, kind, what):
+        if gap > self.worst.get(kind, (0.0, ""))[0]:
+            self.worst[kind] = (gap, what)
+        if cpu > self.worst_cpu.get(kind, (0.0, ""))[0]:
+            self.worst_cpu[kind] = (cpu, what)
+        if gap > 0.1:
+            self.long.append((gap, cpu, kind, what))
+
+    def _tick(self):
+        now, cpu = time.perf_counter(), time.thread_time()
+        self._record(now - self.last, cpu - self.last_cpu, self.kind, self.action)
+        self.last, self.last_cpu = now, cpu
+
+    def resume(self):
+        """The test's own work just ended: what follows is measured from now."""
+        self.last, self.last_cpu = time.perf_counter(), time.thread_time()
+
+    def blocked(self, seconds, cpu, kind, what):
+        """A user action ran ``seconds`` (``cpu`` of them computing) in the GUI thread, from the event loop."""
+        self._record(seconds, cpu, kind, what)
 
 
 class GuiTest:
@@ -57,7 +157,13 @@ class GuiTest:
         self.checks = 0
         self.timings = {}
         self.shots = []
+        self.skips = []
+        self.gaps = {}
+        self.waits = []
         self.mw = Gui.getMainWindow()
+        self.shared = shared_data_dir()
+        self.hb = Heartbeat()
+        self.hb.timer.start()
 
     # ------------------------------------------------------------ plumbing
     def say(self, msg):
@@ -74,21 +180,121 @@ class GuiTest:
             self.say(f"FAIL  {what}")
         return bool(cond)
 
+    def act(self, what, kind="input"):
+        """Name the user action now driven (the heartbeat says which one blocked the loop longest)."""
+        self.hb.kind, self.hb.action = kind, what
+
+    def user(self, what, fn, *args, kind="input"):
+        """Do a user action (a widget change, a click, a command) the way Qt delivers one: from
+        the event loop (a zero timer), timed; the heartbeat sees what it blocks.  Returns fn's value."""
+        box = {}
+
+        def run():
+            t0, c0 = time.perf_counter(), time.thread_time()
+            try:
+                box["value"] = fn(*args)
+            except BaseException as err:  # raised in the step below, not swallowed by Qt
+                box["error"] = err
+            box["cpu"] = time.thread_time() - c0
+            box["s"] = time.perf_counter() - t0
+
+        self.act(what, kind)
+        self.hb.resume()
+        QtCore.QTimer.singleShot(0, run)
+        end = time.perf_counter() + WAIT_TIMEOUT_S
+        while "s" not in box and time.perf_counter() < end:
+            QtGui.QApplication.processEvents(QtCore.QEventLoop.AllEvents, 20)
+        if "s" not in box:
+            raise AssertionError(f"{what}: not delivered by the event loop in {WAIT_TIMEOUT_S:g} s")
+        self.hb.blocked(box["s"], box["cpu"], kind, what)
+        self.act(f"after {what}")  # the panel's timers and workers' results that follow: "input"
+        self.hb.resume()
+        if "error" in box:
+            raise box["error"]
+        return box.get("value")
+
+    def set(self, widget, value, what=None):
+        """``widget.setValue(value)`` as a user action (:meth:`user`)."""
+        return self.user(what or f"{widget.objectName()} = {value}", widget.setValue, value)
+
+    @contextlib.contextmanager
+    def offloop(self):
+        """The test's own work (reference computations, timed loops measured step by step):
+        not counted as the command blocking the event loop."""
+        try:
+            yield
+        finally:
+            self.hb.resume()
+
+    def skip(self, why):
+        raise Skip(why)
+
+    def needs_shared(self, what=""):
+        """Skip the step when the shared data is absent."""
+        if self.shared is None:
+            where = os.environ.get("SKETCHWB_SHARED_DATA") or os.path.join(os.path.dirname(ROOT), "shared", "data")
+            self.skip(f"shared data not found ({where} is absent; set SKETCHWB_SHARED_DATA to its folder){what}")
+        return self.shared
+
+    def wait_until(self, cond, what, timeout_s=WAIT_TIMEOUT_S, quiet=False):
+        """Run the event loop until ``cond()`` holds (True) or ``timeout_s`` passed (False);
+        the time it took is logged."""
+        self.hb.resume()  # the test's own code before the wait is not the command blocking the loop
+        t0 = time.perf_counter()
+        end = t0 + timeout_s
+        ok = bool(cond())
+        while not ok and time.perf_counter() < end:
+            QtGui.QApplication.processEvents(QtCore.QEventLoop.AllEvents, 20)
+            time.sleep(0.002)
+            ok = bool(cond())
+        QtGui.QApplication.processEvents()
+        ms = (time.perf_counter() - t0) * 1e3
+        self.waits.append(ms)
+        if not ok:
+            self.say(f"wait   {what}: NOT reached after {ms:.0f} ms")
+        elif not quiet or ms > 200:
+            self.say(f"wait   {what}: {ms:.0f} ms")
+        return ok
+
+    def idle(self):
+        from freecad_sketchwb.gui.panel_base import open_panels
+
+        return all(getattr(p, "idle", True) for p in open_panels())
+
+    def settle(self, what="panels idle", timeout_s=WAIT_TIMEOUT_S):
+        """Pending events handled, every open sketchwb panel's readouts current
+        (no debounce timer, no worker job outstanding)."""
+        self.hb.resume()  # the test's own code before (a recompute of its own) is not counted
+        QtGui.QApplication.processEvents()
+        ok = self.wait_until(self.idle, what, timeout_s, quiet=True)
+        QtGui.QApplication.processEvents()
+        return ok
+
     def process(self, rounds=5):
-        for _ in range(rounds):
-            QtGui.QApplication.processEvents()
-            time.sleep(0.01)
+        """Let the events already posted run (``rounds`` is ignored: this waits for
+        the condition, every panel settled, not for a number of rounds)."""
+        self.settle()
 
-    def wait(self, ms):
-        end = time.perf_counter() + ms / 1e3
-        while time.perf_counter() < end:
-            QtGui.QApplication.processEvents()
-            time.sleep(0.01)
+    def workers_stopped(self, what):
+        """After Cancel / close: no readout worker thread is left running."""
+        from freecad_sketchwb.gui.worker import running_jobs
 
-    def shot(self, name, what):
+        self.check(self.wait_until(lambda: running_jobs() == 0, f"{what}: workers stopped", 30.0),
+                   f"{what}: no readout worker left running ({running_jobs()})")
+
+    def shot(self, name, what, settle=True):
         """Screenshot of the main window (the X server's pixels, so the 3D view
-        is included); waits for the panels' delayed labels (deviation)."""
-        self.wait(400)
+        is included); waits for the panels' readouts (deviation) to be current
+        (``settle=False``: as they are now, e.g. busy)."""
+        if settle:
+            self.settle(f"readouts shown before screenshot {name}")
+        else:
+            self.hb.resume()
+            QtGui.QApplication.processEvents()
+        with self.offloop():
+            self._grab(name, what)
+
+    def _grab(self, name, what):
         Gui.updateGui()
         path = os.path.join(SHOTS, name + ".png")
         screen = QtGui.QApplication.primaryScreen()
@@ -102,7 +308,7 @@ class GuiTest:
         return dock.widget() if dock is not None else None
 
     def report_text(self):
-        self.process(5)
+        QtGui.QApplication.processEvents()
         w = self.report_view()
         return w.toPlainText() if w is not None else ""
 
@@ -143,23 +349,39 @@ class GuiTest:
         return w
 
     def select(self, obj, sub=None):
+        self.act(f"select {obj.Name}{'.' + sub if sub else ''}")
+        self.hb.resume()
         Gui.Selection.clearSelection()
         if sub:
             Gui.Selection.addSelection(obj.Document.Name, obj.Name, sub)
         else:
             Gui.Selection.addSelection(obj.Document.Name, obj.Name)
-        self.process(2)
+        QtGui.QApplication.processEvents()
 
     def run_command(self, name):
-        Gui.runCommand(name)
-        self.process(5)
+        self.user(f"command {name}", Gui.runCommand, name, kind="open")
+        self.settle(f"{name}: panel settled")
 
     def click(self, which):
         ok, cancel = self.task_buttons()
         if ok is None:
             raise AssertionError("no task dialog with OK / Cancel is open")
-        (ok if which == "ok" else cancel).click()
-        self.process(10)
+        from freecad_sketchwb.gui.panel_base import open_panels
+
+        panels = open_panels()
+        self.user(f"{which} clicked", (ok if which == "ok" else cancel).click,
+                  kind="commit" if which == "ok" else "input")
+        self.wait_until(lambda: all(p.closed or getattr(p, "ok_pending", False) for p in panels),
+                        f"{which}: panel closed (or OK waiting for its result)")
+        if any(not p.closed for p in panels):
+            return  # OK waits for the readout: the step checks what the panel says meanwhile
+        self.settle()
+        if which == "cancel":
+            self.workers_stopped("Cancel")
+
+    def _tick_final(self):
+        """The gap from the last tick to now counts too (a step ending in a blocking call)."""
+        self.hb._tick()
 
     # ------------------------------------------------------------- steps
     def step_icons(self):
@@ -320,9 +542,13 @@ class GuiTest:
         slider.setValue(200)
         self.check(abs(spin.value() - 2.0) < 1e-9, f"spin box follows the slider ({spin.value()})")
         self.shot("04_smooth_panel_L2", "Smooth task panel on the stroke, level 2.00, C0: orange preview (7 poles)")
-        for v in range(200, 451, 25):
-            slider.setValue(v)
-            self.process(1)
+        for v in range(200, 451, 25):  # a drag: one event-loop pass a step, readouts superseded
+            self.set(slider, v)
+        panel = self.panel()
+        self.check(self.wait_until(lambda: panel.deviation_final, "Smooth: deviation after the drag"),
+                   "deviation shown once the slider rests")
+        self.check("(Hausdorff)" in panel.deviation_label.text() and "4.5" in panel.result_label.text(),
+                   f"the deviation shown is for level 4.5: {panel.deviation_label.text()!r}")
         self.shot("05_smooth_panel_L4.5", "Smooth task panel, level 4.50, C0: preview closer to the stroke")
         self.check(self.doc_state(doc) == before, "Smooth panel open while dragging: document unchanged")
         self.click("cancel")
@@ -447,28 +673,58 @@ class GuiTest:
         panel = self.panel()
         Gui.Selection.clearSelection()
         self.check(slider.maximum() == TIMING_LEVEL * 100, f"1027-pole curve: slider over 0..{TIMING_LEVEL}")
+        # the deviation readout of a 1027-pole curve: the bound first, then the Hausdorff distance, in a worker
+        self.hb.resume()
+        combo.setCurrentIndex(combo.findText("C1"))
+        slider.setValue(300)
+        t0 = time.perf_counter()
+        got_bound = self.wait_until(lambda: "bound" in panel.deviation_label.text() or panel.deviation_final,
+                                    "1027 poles: deviation bound shown")
+        bound_ms = (time.perf_counter() - t0) * 1e3
+        bound_text = panel.deviation_label.text()
+        self.check(got_bound and ("\u2264" in bound_text or panel.deviation_final),
+                   f"1027 poles, level 3: a bound shown first ({bound_text!r}, {bound_ms:.0f} ms after the step)")
+        self.shot("09a_timing_bound", "Smooth panel on the 1027-pole curve, level 3, C1: the deviation bound shown "
+                  "while the Hausdorff distance is computed in the worker", settle=False)
+        self.hb.resume()
+        slider.setValue(150)  # supersedes the Hausdorff computation in progress
+        t1 = time.perf_counter()
+        got = self.wait_until(lambda: panel.deviation_final, "1027 poles: Hausdorff deviation at level 1.5")
+        final_ms = (time.perf_counter() - t1) * 1e3
+        self.check(got and "(Hausdorff)" in panel.deviation_label.text() and "1.50" in panel.result_label.text(),
+                   f"1027 poles, level 1.5: the Hausdorff deviation follows ({panel.deviation_label.text()!r}, "
+                   f"{final_ms:.0f} ms after the step)")
+        self.say(f"measured: Smooth 1027 poles: deviation bound shown {bound_ms:.0f} ms after a slider step; "
+                 f"Hausdorff distance at level 1.5 {final_ms:.0f} ms after its step (worker "
+                 f"{panel.deviation_ms:.0f} ms)")
+        slider.setValue(250)  # a new readout starts; Cancel below must stop it
         results = {}
         for cont in ("none", "C1"):
             combo.setCurrentIndex(combo.findText(cont))
             values = [int(v) for v in rng.integers(0, slider.maximum() + 1, TIMING_STEPS)]
             for v in values[:5]:  # warm-up: constrained solves are cached per level
                 slider.setValue(v)
-            steps, redraws, computes = [], [], []
-            for v in values:
+            steps, cpu, redraws, computes = [], [], [], []
+            for v in values:  # timed one by one below (no event-loop pass between: no readout starts)
+                self.hb.resume()
                 if v == slider.value():
                     v = (v + 7) % (slider.maximum() + 1)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.thread_time()
                 slider.setValue(v)  # valueChanged -> new poles, display points, Coin update
-                t1 = time.perf_counter()
+                t1, c1 = time.perf_counter(), time.thread_time()
                 Gui.updateGui()  # the 3D view redraws
                 t2 = time.perf_counter()
                 steps.append((t1 - t0) * 1e3)
+                cpu.append((c1 - c0) * 1e3)
                 computes.append(panel.last_step_ms)
                 redraws.append((t2 - t1) * 1e3)
+            self.hb.resume()
             results[cont] = {
                 "step_median_ms": statistics.median(steps),
                 "step_p90_ms": sorted(steps)[int(0.9 * len(steps))],
                 "step_max_ms": max(steps),
+                "step_cpu_median_ms": statistics.median(cpu),
+                "step_cpu_p90_ms": sorted(cpu)[int(0.9 * len(cpu))],
                 "redraw_median_ms": statistics.median(redraws),
                 "compute_median_ms": statistics.median(computes),
                 "compute_max_ms": max(computes),
@@ -491,8 +747,13 @@ class GuiTest:
                     "Xvfb software GL)")
             print(line)
             self.say(line)
-            self.check(r["step_median_ms"] < STEP_BUDGET_MS and r["step_p90_ms"] < STEP_BUDGET_MS,
-                       f"slider step under {STEP_BUDGET_MS:g} ms, median and 90th percentile ({cont})")
+            # the GUI thread's own CPU time: wall time also counts the time other processes take the
+            # core (the suite must pass with CPU load beside it); both are printed
+            self.say(f"slider step CPU time of the GUI thread ({cont}): median {r['step_cpu_median_ms']:.2f} ms, "
+                     f"90% {r['step_cpu_p90_ms']:.2f} ms")
+            self.check(r["step_cpu_median_ms"] < STEP_BUDGET_MS and r["step_cpu_p90_ms"] < STEP_BUDGET_MS,
+                       f"slider step under {STEP_BUDGET_MS:g} ms of GUI-thread CPU time, median and 90th "
+                       f"percentile ({cont})")
         self.say(f"Smooth panel opened on the 1027-pole curve in {open_ms:.0f} ms")
         doc.removeObject("Big")
         doc.recompute()
@@ -571,19 +832,53 @@ class GuiTest:
                      if n in ("step_startup", "step_activate") or n.split(".")[0] in only]
         for name, step in steps:
             self.say(f"== {name}")
+            self.hb.reset(name)
+            t0 = time.perf_counter()
             try:
                 step()
+            except Skip as why:
+                self.skips.append(f"{name}: {why}")
+                self.say(f"SKIP  {name}: {why}")
+                self.close_dialogs()
+                continue
             except Exception:
                 self.failures.append(f"{name} raised:\n{traceback.format_exc()}")
                 self.say(traceback.format_exc())
                 self.close_dialogs()
                 if name in ("step_startup", "step_activate", "step_scene"):
                     break
+            QtGui.QApplication.processEvents()
+            self._tick_final()
+            worst = {k: (round(v[0] * 1e3, 1), v[1]) for k, v in self.hb.worst.items()}
+            cpu = {k: (round(v[0] * 1e3, 1), v[1]) for k, v in self.hb.worst_cpu.items()}
+            self.gaps[name] = {"longest_gap_ms": {k: v[0] for k, v in worst.items()},
+                               "during": {k: v[1] for k, v in worst.items()},
+                               "longest_gui_cpu_ms": {k: v[0] for k, v in cpu.items()},
+                               "cpu_during": {k: v[1] for k, v in cpu.items()},
+                               "step_s": round(time.perf_counter() - t0, 2), "checked": name not in GAP_EXEMPT}
+            self.say(f"loop gap {name}: " + "; ".join(
+                f"{k} {worst[k][0]:.0f} ms wall ({worst[k][1]}), {cpu[k][0]:.0f} ms GUI CPU ({cpu[k][1]})"
+                for k in GAP_KINDS if k in worst))
+            for gap, c, kind, what in sorted(self.hb.long, reverse=True)[:5]:
+                self.say(f"   gap {gap * 1e3:.0f} ms wall, {c * 1e3:.0f} ms GUI CPU, {kind}: {what}")
+            if name not in GAP_EXEMPT:
+                for k in (GAP_KINDS if STRICT_GAPS else ("input",)):
+                    if k in cpu:
+                        self.check(cpu[k][0] <= MAX_GAP_MS, f"{name}: no {k} kept the GUI thread computing over "
+                                   f"{MAX_GAP_MS:g} ms between two loop passes (longest {cpu[k][0]:.0f} ms CPU, "
+                                   f"{cpu[k][1]}; wall gap {worst[k][0]:.0f} ms)")
+                    if WALL_GAPS and k in worst:
+                        self.check(worst[k][0] <= MAX_GAP_MS, f"{name}: the event loop never blocked over "
+                                   f"{MAX_GAP_MS:g} ms on {k} (longest {worst[k][0]:.0f} ms, {worst[k][1]})")
+        if self.waits:
+            self.say(f"waits: {len(self.waits)}, longest {max(self.waits):.0f} ms, total {sum(self.waits) / 1e3:.1f} s")
+        for sk in self.skips:
+            self.say(f"skipped: {sk}")
         ok = not self.failures
-        self.say(f"{self.checks} checks, {len(self.failures)} failures")
+        self.say(f"{self.checks} checks, {len(self.failures)} failures, {len(self.skips)} steps skipped")
         with open(RESULT, "w") as f:
-            json.dump({"ok": ok, "checks": self.checks, "failures": self.failures, "timings": self.timings,
-                       "screenshots": self.shots}, f, indent=2)
+            json.dump({"ok": ok, "checks": self.checks, "failures": self.failures, "skipped": self.skips,
+                       "loop_gaps": self.gaps, "timings": self.timings, "screenshots": self.shots}, f, indent=2)
         self.log.close()
 
 

@@ -11,6 +11,11 @@
 # Without freecad or xvfb-run the test is skipped (exit 0), except in CI
 # (CI=true), where it must run.
 # SKETCHWB_GUI_ONLY=steps_x[,steps_y] runs start-up plus those tests/gui/steps_*.py modules only.
+# SKETCHWB_SHARED_DATA=DIR: the shared data (default ../shared/data beside the checkout); the steps
+# needing it skip with a message when it is absent.  Each step prints its longest event-loop gap
+# ("loop gap" lines: wall clock and the GUI thread's CPU time); an input keeping the GUI thread
+# computing over 250 ms fails; SKETCHWB_GUI_WALL_GAPS=1 checks the wall-clock gaps too (unloaded
+# machine), SKETCHWB_GUI_STRICT_GAPS=1 also panel opening, OK and strokes.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 shots="${SKETCHWB_SCREENSHOTS:-/tmp/sketchwb-screens}"
@@ -42,7 +47,7 @@ SKETCHWB_SCREENSHOTS="$shots" SKETCHWB_GUI_RESULT="$result" QTWEBENGINE_DISABLE_
     timeout 900 xvfb-run -a -s "-screen 0 1400x1000x24" freecad "$root/tests/gui/gui_test.py" \
     >"$tmp/freecad.log" 2>&1
 rc=$?
-grep -E '^(FAIL|slider step|Smooth panel opened|measured:|[0-9]+ checks)' "$shots/gui_test.log" 2>/dev/null || true
+grep -E '^(FAIL|SKIP|loop gap|slider step|Smooth panel opened|measured:|waits:|[0-9]+ checks)' "$shots/gui_test.log" 2>/dev/null || true
 if [ ! -s "$result" ]; then
     echo "gui test: no result file (freecad exit status $rc); the end of FreeCAD's output:" >&2
     tail -40 "$tmp/freecad.log" >&2

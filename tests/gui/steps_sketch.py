@@ -15,7 +15,10 @@ import FreeCADGui as Gui
 from PySide import QtCore, QtGui
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(HERE))), "shared", "data")
+# $SKETCHWB_SHARED_DATA (when set, only it), else ../shared/data beside the checkout; the steps
+# skip with a message when it is absent (t.needs_shared, as the pytest suite's shared_data fixture)
+DATA = os.environ.get("SKETCHWB_SHARED_DATA") or os.path.join(
+    os.path.dirname(os.path.dirname(os.path.dirname(HERE))), "shared", "data")
 STROKES = os.path.join(DATA, "strokes", "dollar1-s02-s05.jsonl")
 SKETCHES = os.path.join(DATA, "sketches")
 
@@ -66,17 +69,21 @@ def _mouse(widget, kind, x, y, button, buttons):
 def replay(t, widget, pix, times=None, speed=1.0):
     """Press, move through ``pix`` (widget pixels) at the recorded times, release."""
     L, N = QtCore.Qt.LeftButton, QtCore.Qt.NoButton
+    t.act("stroke replayed into the view", "stroke")
+    t.hb.resume()
     t0 = time.perf_counter()
     _mouse(widget, QtCore.QEvent.MouseMove, pix[0][0], pix[0][1], N, QtCore.Qt.NoButton)
     _mouse(widget, QtCore.QEvent.MouseButtonPress, pix[0][0], pix[0][1], L, L)
     for k in range(1, len(pix)):
         if times is not None:
             due = t0 + (times[k] - times[0]) / 1e3 / speed
-            while time.perf_counter() < due:
+            while time.perf_counter() < due:  # the event loop runs meanwhile (redraws, the heartbeat)
+                QtGui.QApplication.processEvents()
                 time.sleep(0.001)
         _mouse(widget, QtCore.QEvent.MouseMove, pix[k][0], pix[k][1], N, L)
     _mouse(widget, QtCore.QEvent.MouseButtonRelease, pix[-1][0], pix[-1][1], L, N)
     t.process(3)
+    t.act("after the stroke")
 
 
 def key(widget, k, text=""):
@@ -167,6 +174,7 @@ def pieces(xy, t, n):
 
 # --------------------------------------------------------------------- steps
 def step_sketch_rectangle_pads(t):
+    t.needs_shared(": it replays recorded strokes")
     import numpy as np
 
     doc = t.sketch_doc = new_doc(t, "SketchStroke")
@@ -217,6 +225,7 @@ def step_sketch_rectangle_pads(t):
 
 
 def step_sketch_edit_keys_undo_c1(t):
+    t.needs_shared(": it replays recorded strokes")
     import numpy as np
 
     doc = new_doc(t, "SketchEdit")
@@ -291,6 +300,7 @@ def step_sketch_edit_keys_undo_c1(t):
 
 
 def step_sketch_scap_several_strokes_escape(t):
+    t.needs_shared(": it replays recorded strokes")
     import numpy as np
 
     from sketchwb_core.sketch_io import read_scap
@@ -323,7 +333,7 @@ def step_sketch_scap_several_strokes_escape(t):
         p.update_view()
     w.setFocus()
     key(w, QtCore.Qt.Key_Escape)
-    t.wait(300)
+    t.wait_until(lambda: not Gui.Control.activeDialog(), "Escape: the Sketch stroke panel closed", 30.0)
     t.check(not Gui.Control.activeDialog(), "Escape in the view ended the command")
     sk = doc.getObject("SketchStroke")
     t.check(sk is not None and len(sk.Geometry) == n_seg, f"Escape committed every stroke: {n_seg} geometries")
@@ -333,6 +343,7 @@ def step_sketch_scap_several_strokes_escape(t):
 
 
 def step_sketch_on_face(t):
+    t.needs_shared(": it replays recorded strokes")
     import numpy as np
 
     doc = new_doc(t, "SketchFace")
@@ -367,6 +378,7 @@ def step_sketch_on_face(t):
 
 
 def step_curvature_comb(t):
+    t.needs_shared(": the comb is drawn on the sketch replayed from it")
     sk = getattr(t, "sketch_for_comb", None)
     if sk is None:
         t.check(False, "no sketch for the comb (an earlier step failed)")
@@ -400,17 +412,20 @@ def step_curvature_comb(t):
     t.check(p.overlay.n_teeth == 100 * n_edges, f"100 teeth per edge ({p.overlay.n_teeth} for {n_edges} edges)")
     dens = t.widget(QtGui.QSpinBox, "sketchwbCombDensity")
     dens.setValue(40)
+    t.settle("comb at 40 teeth")
     t.check(p.overlay.n_teeth == 40 * n_edges, "density 40: the overlay follows")
     scale = t.widget(QtGui.QSlider, "sketchwbCombScale")
     times = []
     for v in range(0, 60, 5):
-        scale.setValue(v)
+        t.set(scale, v)
+        t.settle(f"comb at scale {v}")
         times.append(p.last_update_ms)
     t.check(abs(p.factor - 10 ** (55 / 50)) < 1e-9, f"scale factor x{p.factor:.3g}")
     t.say(f"measured: comb update ({n_edges} edges x 40 teeth) median {statistics.median(times):.1f} ms")
     plot = t.widget(QtGui.QLabel, "sketchwbCurvaturePlot")
     t.check(plot.pixmap() is not None and not plot.pixmap().isNull(), "curvature plot shown (matplotlib)")
     scale.setValue(0)
+    t.settle("comb at scale 0")
     old = narrow(t, p, "Curvature comb")
     t.shot("sketch_06_comb", f"Curvature comb at the default scale (longest teeth 1/5 of the size) on the handdrawn "
            f"sketch, 40 teeth per edge, and the curvature plot, in a {NARROW} px Combo View")
@@ -430,6 +445,7 @@ def step_curvature_comb(t):
 def step_sketch_joined_strokes(t):
     """A rectangle drawn as 3 strokes one after another (a $1 rectangle cut in 3, each piece starting one
     sample after the cut): the ends snap, one closed profile that pads."""
+    t.needs_shared(": it replays recorded strokes")
     import numpy as np
 
     doc = new_doc(t, "SketchJoin")
@@ -482,6 +498,7 @@ def _base_body(doc):
 def step_sketch_on_pad_face_in_body(t):
     """Part Design: a face of a Pad selected, the Body active -> the new sketch is inside the Body,
     attached to that face (FlatFace), and pockets at once."""
+    t.needs_shared(": it replays recorded strokes")
     doc = new_doc(t, "SketchBody")
     body, pad = _base_body(doc)
     Gui.ActiveDocument.ActiveView.setActiveObject("pdbody", body)

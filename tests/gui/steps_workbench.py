@@ -70,12 +70,15 @@ def _ok_and_wait(t, panel, timeout_s=120.0):
     """OK, then the event loop until the panel has closed (a Remove knots OK
     pressed during a run commits when the run ends)."""
     t.click("ok")
-    end = time.perf_counter() + timeout_s
-    while not panel.closed and time.perf_counter() < end:
-        QtGui.QApplication.processEvents()
-        time.sleep(0.005)
-    t.process(3)
+    t.wait_until(lambda: panel.closed, f"{type(panel).__name__}: OK committed", timeout_s)
+    t.settle()
     t.check(panel.closed, f"{type(panel).__name__} closed after OK")
+
+
+def _idle(t, panel, hurry=True, what="Remove knots readout current"):
+    """The event loop until the panel's readout shows the current inputs (``hurry``: a
+    debounced run starts at once); the time it took is logged."""
+    return t.wait_until(lambda: (hurry and panel.hurry()) or not panel.busy, what)
 
 
 def _zoom(t, steps):
@@ -161,7 +164,8 @@ def step_wb_segment_live(t):
     panel = _panel(t, "SegmentTaskPanel")
     slider, spin, lst, method = _segment_widgets(t)
     t.check(abs(spin.value() - 40 / 180) < 1e-3, f"default threshold 40 degrees ({spin.value():.3f})")
-    want = segment(CTX["curve"], "multiscale", round(spin.value(), 6)).params
+    with t.offloop():
+        want = segment(CTX["curve"], "multiscale", round(spin.value(), 6)).params
     t.check(lst.count() == len(want) == 2, f"list shows the 2 proposed corners ({lst.count()})")
     t.check(panel.preview.n_accepted == 2 and panel.preview.n_removed == 0 and panel.preview.n_segments == 3,
             "markers: 2 accepted, 3 segments drawn")
@@ -171,29 +175,39 @@ def step_wb_segment_live(t):
     ok, times = True, []
     for v in list(range(20, 400, 19)) + [222]:
         t0 = time.perf_counter()
-        slider.setValue(v)
+        t.set(slider, v, f"Segment threshold {v / 1000}")
+        t.settle(f"Segment proposal at {v / 1000}")
         times.append((time.perf_counter() - t0) * 1e3)
-        want = segment(CTX["curve"], "multiscale", round(v / 1000, 6)).params
+        with t.offloop():
+            want = segment(CTX["curve"], "multiscale", round(v / 1000, 6)).params
         got = [float(lst.item(i).data(QtCore.Qt.UserRole)) for i in range(lst.count())]
         ok &= got == [float(x) for x in want] and abs(spin.value() - v / 1000) < 1e-9
         ok &= panel.preview.n_accepted + panel.preview.n_removed == len(want)
     t.check(ok, "each threshold step: list and markers = core segmentation at that threshold")
-    t.say(f"measured: Segment threshold step (segmentation of a 67-pole curve + list + Coin markers): "
+    t.say(f"measured: Segment threshold step to list shown (segmentation of a 67-pole curve in the worker + list "
+          f"+ Coin markers): "
           f"median {statistics.median(times):.1f} ms, max {max(times):.1f} ms over {len(times)} steps")
     slider.setValue(60)
+    t.settle("Segment proposal at 0.06")
     n_low = lst.count()
     t.check(n_low >= 2, f"a low threshold (10.8 degrees) proposes {n_low} points")
     t.shot("wb_02_segment_low_threshold", f"Segment panel, threshold 0.06 (10.8 degrees): {n_low} points proposed")
     # the user's removal survives a threshold change
     slider.setValue(222)
+    t.settle("Segment proposal at 0.222")
     panel.set_checked(0, False)
     t.check(panel.preview.n_accepted == 1 and panel.preview.n_removed == 1, "unchecked point drawn as removed")
     slider.setValue(250)
+    t.settle("Segment proposal at 0.25")
     t.check(lst.count() == 2 and lst.item(0).checkState() == QtCore.Qt.Unchecked,
             "removal kept when the threshold moves")
     method.setCurrentIndex(method.findText("thesis"))
-    t.check(lst.count() == len(segment(CTX["curve"], "thesis").params), f"thesis method: {lst.count()} points")
+    t.settle("Segment: thesis proposal")
+    with t.offloop():
+        n_thesis = len(segment(CTX["curve"], "thesis").params)
+    t.check(lst.count() == n_thesis, f"thesis method: {lst.count()} points")
     method.setCurrentIndex(method.findText("multiscale"))
+    t.settle("Segment: multiscale proposal")
     t.check(abs(spin.value() - 40 / 180) < 1e-3, "method change resets the threshold to its default")
     t.check(t.doc_state(doc) == before, "Segment panel open: document unchanged")
     t.click("cancel")
@@ -269,7 +283,7 @@ def step_wb_smooth_segment(t):
     times, ok = [], True
     for v in range(100, 400, 15):
         t0 = time.perf_counter()
-        slider.setValue(v)
+        t.set(slider, v)
         times.append((time.perf_counter() - t0) * 1e3)
         new = panel.preview_curve
         ok &= new.n_poles == 2 ** math.ceil(v / 100) + 3 and panel.preview.n_points > 0
@@ -277,7 +291,8 @@ def step_wb_smooth_segment(t):
     t.say(f"measured: Smooth segment slider step (segment of {seg.Shape.Edge2.Curve.NbPoles} poles, "
           f"refit level {fin}): median {statistics.median(times):.1f} ms, max {max(times):.1f} ms")
     slider.setValue(250)
-    t.wait(400)
+    t.check(t.wait_until(lambda: panel.deviation_final, "Smooth segment: exact deviation at 2.5"),
+            "Smooth segment: the exact deviation arrives")
     exact = panel.result.segments[1]
     t.check(panel.result.level == 2.5 and "mm" in panel.deviation_label.text(),
             f"deviation shown once the slider rests: {panel.deviation_label.text()!r}")
@@ -323,17 +338,17 @@ def step_wb_remove_knots(t):
     tol = t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance")
     method = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
     readout = t.widget(QtGui.QLabel, "sketchwbRkReadout")
-    t.check(panel.wait_idle(), "first removal finished")
+    t.check(_idle(t, panel), "first removal finished")
     # by count, standard: the readout follows every value; time it
     mode.setCurrentIndex(mode.findText("count"))
     method.setCurrentIndex(method.findText("standard"))
-    panel.wait_idle()
+    _idle(t, panel)
     times, ok = [], True
     for n in (2, 5, 8, 12, 16, 20):
         t0 = time.perf_counter()
-        count.setValue(n)
+        t.set(count, n)
         shown_computing = readout.text() == "computing..."
-        panel.wait_idle(hurry=False)  # as a user sees it: debounce included
+        _idle(t, panel, hurry=False)  # as a user sees it: debounce included
         times.append((time.perf_counter() - t0) * 1e3)
         ok &= shown_computing and f"Poles: 67 -> {67 - n}" in readout.text()
         ok &= panel.result.curve.n_poles == 67 - n and panel.preview.n_points > 0
@@ -347,7 +362,7 @@ def step_wb_remove_knots(t):
     t0 = time.perf_counter()
     tol.setValue(0.25)
     t.check(readout.text() == "computing...", "tolerance change: 'computing...' shown")
-    t.check(panel.wait_idle(hurry=False), "removal within 0.25 mm finished")
+    t.check(_idle(t, panel, hurry=False), "removal within 0.25 mm finished")
     lsq_ms = (time.perf_counter() - t0) * 1e3
     res = panel.result
     t.say(f"measured: Remove knots readout update (tolerance 0.25 mm, lsq): {lsq_ms:.0f} ms "
@@ -356,12 +371,12 @@ def step_wb_remove_knots(t):
             f"readout: {readout.text()!r}")
     # several quick changes: only the last one is shown
     for v in (0.3, 0.35, 0.4):
-        tol.setValue(v)
-    panel.wait_idle()
+        t.set(tol, v)
+    _idle(t, panel)
     t.check(panel._shown_key == panel.settings() and abs(panel._shown_key[2] - 0.4) < 1e-12,
             "after quick changes the readout shows the last value")
     tol.setValue(0.25)
-    panel.wait_idle()
+    _idle(t, panel)
     _zoom(t, 2)
     t.shot("wb_07_remove_knots_panel", f"Remove knots panel: tolerance 0.25 mm, lsq: 67 -> {res.poles_after} poles; "
            "orange preview, knots as markers")
@@ -414,7 +429,7 @@ def step_wb_edit(t):
     mode.setCurrentIndex(mode.findText("count"))
     t.widget(QtGui.QSpinBox, "sketchwbRkCount").setValue(7)
     t.widget(QtGui.QComboBox, "sketchwbRkMethod").setCurrentIndex(1)  # standard
-    panel.wait_idle()
+    _idle(t, panel)
     t.click("cancel")
     t.check(t.doc_state(doc) == before and rk.Mode == "tolerance", "Remove knots edit + Cancel changed nothing")
     Gui.ActiveDocument.setEdit(rk.Name, 0)
@@ -536,6 +551,7 @@ def step_wb_segment_add(t):
     # threshold changes keep the added points
     for v in (60, 500, 222):
         slider.setValue(v)
+        t.settle(f"Segment proposal at {v / 1000}")
         added_now = [u for u, text, c in _list_params(lst) if text.endswith("(added)") and c == QtCore.Qt.Checked]
         t.check(added_now == sorted([ua, 0.85]), f"threshold {v / 1000}: added points kept ({added_now})")
     want = sorted(panel.accepted)
@@ -565,7 +581,7 @@ def step_wb_remove_knots_slow(t):
         before = t.doc_state(doc)
         rk_mod.clear_cache()
         panel = _open(t, stroke, "Edge1", "Sketchwb_RemoveKnots", "RemoveKnotsTaskPanel")
-        panel.wait_idle()
+        _idle(t, panel)
         busy = t.widget(QtGui.QProgressBar, "sketchwbRkBusy")
         busy_text = t.widget(QtGui.QLabel, "sketchwbRkBusyText")
         t.check(not busy.isVisible(), f"{case}: no busy bar while the result is shown")
@@ -574,29 +590,28 @@ def step_wb_remove_knots_slow(t):
         t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").setValue(0.1)
         runs0 = rk_mod.CACHE_STATS["runs"]
         t0 = time.perf_counter()
-        t.wait(300)
+        t.wait_until(lambda: not panel.busy or (busy.isVisible() and busy_text.text().startswith("computing...") and
+                     busy_text.text() != "computing... (0.0 s)"), "Remove knots: busy bar with the time")
         t.check(busy.isVisible() and busy_text.text().startswith("computing..."),
                 f"{case}: busy bar and {busy_text.text()!r} while auto runs")
         if case == "ok-while-computing":
-            t.shot("wb_10_remove_knots_busy", "Remove knots panel: method auto, 0.1 mm, computing (busy bar, time)")
+            t.shot("wb_10_remove_knots_busy", "Remove knots panel: method auto, 0.1 mm, computing (busy bar, time)",
+                   settle=False)
             t.click("ok")
             t.check(panel.ok_pending and not panel.closed and busy_text.text().startswith("finishing"),
                     f"OK during the run: panel stays, says {busy_text.text()!r}")
-            t.shot("wb_11_remove_knots_finishing", "Remove knots panel after OK during the run: 'finishing'")
-            gaps, last = [], time.perf_counter()
-            while not panel.closed and time.perf_counter() - t0 < 120:
-                QtGui.QApplication.processEvents()
-                now = time.perf_counter()
-                gaps.append(now - last)
-                last = now
-                time.sleep(0.005)
+            t.shot("wb_11_remove_knots_finishing", "Remove knots panel after OK during the run: 'finishing'",
+                   settle=False)
+            n0 = len(t.hb.long)
+            t.wait_until(lambda: panel.closed, "Remove knots: OK during the run committed")
+            gaps = [0.1] + [g for g, _cpu, _kind, _what in t.hb.long[n0:]]  # the heartbeat keeps gaps over 100 ms
             done_ms = (time.perf_counter() - t0) * 1e3
             t.check(panel.closed, "the panel closed itself when the result came")
             t.say(f"measured: Remove knots OK during an auto run (67 poles, 0.1 mm): core {panel.last_compute_ms:.0f} ms, "
                   f"settings change to object created {done_ms:.0f} ms; longest GUI event-loop gap while waiting "
-                  f"{max(gaps) * 1e3:.0f} ms")
+                  f"{'under ' if len(gaps) == 1 else ''}{max(gaps) * 1e3:.0f} ms")
         else:
-            t.check(panel.wait_idle(hurry=False), "auto removal finished")
+            t.check(_idle(t, panel, hurry=False), "auto removal finished")
             core_ms = panel.last_compute_ms
             t1 = time.perf_counter()
             t.click("ok")
