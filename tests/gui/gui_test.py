@@ -207,7 +207,9 @@ class GuiTest:
         if "s" not in box:
             raise AssertionError(f"{what}: not delivered by the event loop in {WAIT_TIMEOUT_S:g} s")
         self.hb.blocked(box["s"], box["cpu"], kind, what)
-        self.act(f"after {what}")  # the panel's timers and workers' results that follow: "input"
+        # what follows (the panel's timers, its workers' results) is of the same kind: after an
+        # input more input work, after OK the rest of the commit (a panel that finishes on a timer)
+        self.act(f"after {what}", kind)
         self.hb.resume()
         if "error" in box:
             raise box["error"]
