@@ -450,12 +450,23 @@ def _weight_scale(w: np.ndarray, poles: np.ndarray) -> float:
     return math.ldexp(1.0, min(k, math.floor(lo) + 1000))  # and no weight below 2**-1000
 
 
+#: Largest spread of a rational curve's weights, as a power of two (about 1e150).
+MAX_WEIGHT_SPREAD_EXP = 500
+
+
 def _check_homogeneous_range(w: np.ndarray, poles: np.ndarray) -> None:
     """Refuse weights whose spread, times the poles' magnitude, leaves no exponent
     range for the homogeneous form ``(w P, w)`` (it would overflow or underflow
     whatever common factor the weights are given)."""
     top = float(np.abs(poles).max()) if poles.size else 0.0
     spread = math.log2(float(w.max())) - math.log2(float(w.min()))
+    if spread > MAX_WEIGHT_SPREAD_EXP:
+        # derivatives divide by w**2: beyond this spread their terms leave the exponent range
+        raise CurveError(
+            f"the weights span a factor 2**{spread:.0f} (about {2.0 ** min(spread, 1023):.1e}), more than "
+            f"2**{MAX_WEIGHT_SPREAD_EXP} (about 1e150): such a rational curve cannot be evaluated in "
+            f"floating point; scale its weights into a narrower range"
+        )
     if top > 0.0 and math.log2(top) + spread > 2 * _HOMOGENEOUS_EXP - 8:
         raise CurveError(
             f"the weights span a factor 2**{spread:.0f} and the poles reach {top:.3g}: the rational "

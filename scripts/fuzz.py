@@ -53,7 +53,7 @@ def run_pytest(args: argparse.Namespace, junit: Path, census: Path | None) -> tu
            f"--hypothesis-seed={seed}", "-o", "junit_logging=no"]
     if args.keyword:
         cmd += ["-k", args.keyword]
-    env = dict(os.environ, SKETCHWB_FUZZ_SCALE=str(args.scale))
+    env = dict(os.environ, SKETCHWB_FUZZ_SCALE=str(args.scale), SKETCHWB_FUZZ_EXPLORE="1")
     env.pop("CI", None)  # the CI profile would fix the examples (derandomize)
     if census is not None:
         env["SKETCHWB_FUZZ_CENSUS"] = str(census)

@@ -188,6 +188,9 @@ def test_rational_weights_far_apart_split_to_finite_curves():
     P[-1, 2] = 1e20
     w = np.ones(n)
     w[-1] = 1.7976931348623158e288
+    with pytest.raises(CurveError, match=r"the weights span a factor 2\*\*958 .* more than 2\*\*500"):
+        BSplineCurve(1, uniform_knots(n - 1, 1), P, w)  # derivatives (w**2) could not be formed
+    w[-1] = 1e140  # far apart still, within the range: weight x pole 1e160
     c = BSplineCurve(1, uniform_knots(n - 1, 1), P, w)
     for cuts in ([], [0.5], [0.97, 0.3]):
         segs = split_curve(c, cuts)

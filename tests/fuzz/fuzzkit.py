@@ -21,7 +21,8 @@ timer, killed if it hangs in compiled code; a crash (a segfault) is a failure
 of its own, not the end of the test run.
 
 ``SKETCHWB_FUZZ_SCALE`` (default 1) multiplies every example count
-(:func:`examples`); ``scripts/fuzz.py`` runs the larger set.
+(:func:`examples`); the test command draws a fixed set of examples, ``scripts/fuzz.py``
+runs a larger set of new ones (``SKETCHWB_FUZZ_EXPLORE=1``).
 """
 
 from __future__ import annotations
@@ -68,6 +69,10 @@ NEAR_FLOAT_LIMIT = 1e250
 REL_TOL = 1e-8
 
 
+#: Set to 1 by ``scripts/fuzz.py``: random examples instead of the fixed set of the test command.
+EXPLORE_ENV = "SKETCHWB_FUZZ_EXPLORE"
+
+
 def examples(n: int) -> int:
     """``n`` times ``$SKETCHWB_FUZZ_SCALE`` (the larger runs of ``scripts/fuzz.py``)."""
     return max(1, int(n * float(os.environ.get("SKETCHWB_FUZZ_SCALE", "1"))))
@@ -78,6 +83,9 @@ def fuzz_settings(n: int, **kw: Any) -> settings:
     return settings(
         max_examples=examples(n),
         deadline=DEADLINE_MS,
+        # the test command always draws the same examples (a user's run cannot fail at random);
+        # scripts/fuzz.py explores new ones (SKETCHWB_FUZZ_EXPLORE=1, a seed it prints)
+        derandomize=os.environ.get(EXPLORE_ENV) != "1",
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
         **kw,
     )
