@@ -445,6 +445,16 @@ def _second_derivative_bound(e: PiecewisePolynomial, lo, hi, span):
 
 
 # --------------------------------------------------------------- projection
+def _foot_step(r: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """The parameter step towards a foot point, for residuals ``r = c(v) - x`` and the curve's
+    first and second derivatives there: Newton's on :math:`r \\cdot c' = 0` where the
+    distance is locally convex, else a Gauss-Newton step (The NURBS Book 6.1)."""
+    f = np.einsum("ij,ij->i", r, d1)
+    gn = np.einsum("ij,ij->i", d1, d1)
+    fp = gn + np.einsum("ij,ij->i", r, d2)
+    return f / np.where(fp > 0, fp, np.maximum(gn, 1e-300))
+
+
 def project_points(
     points: np.ndarray,
     curve: BSplineCurve,
@@ -515,12 +525,7 @@ class _Projector:
             bv[act[better]] = v_act[better]
             if it == NEWTON_ITERATIONS:
                 break
-            f = np.einsum("ij,ij->i", r, d1)
-            gn = np.einsum("ij,ij->i", d1, d1)
-            fp = gn + np.einsum("ij,ij->i", r, d2)
-            # Newton where the distance is locally convex, else a Gauss-Newton step
-            den = np.where(fp > 0, fp, np.maximum(gn, 1e-300))
-            new = np.minimum(np.maximum(v_act - f / den, c0), c1)
+            new = np.minimum(np.maximum(v_act - _foot_step(r, d1, d2), c0), c1)
             moving = np.abs(new - v_act) > step_tol
             # a converged iterate is evaluated once more at its last step
             last = ~moving
@@ -563,11 +568,7 @@ def local_distances(points: np.ndarray, curve: BSplineCurve, seeds: np.ndarray, 
         val, d1, d2 = ev.eval012(v)
         r = val - X
         best = np.minimum(best, np.sqrt(np.einsum("ij,ij->i", r, r)))
-        f = np.einsum("ij,ij->i", r, d1)
-        gn = np.einsum("ij,ij->i", d1, d1)
-        fp = gn + np.einsum("ij,ij->i", r, d2)
-        den = np.where(fp > 0, fp, np.maximum(gn, 1e-300))
-        v = np.minimum(np.maximum(v - f / den, c0), c1)
+        v = np.minimum(np.maximum(v - _foot_step(r, d1, d2), c0), c1)
     return best
 
 
@@ -662,12 +663,7 @@ class _HullSide:
         u = np.clip(seed, lo, hi)
         for _ in range(steps):
             val, d1, d2 = self.src_eval012(u)
-            r = val - dst_points
-            f = np.einsum("ij,ij->i", r, d1)
-            gn = np.einsum("ij,ij->i", d1, d1)
-            fp = gn + np.einsum("ij,ij->i", r, d2)
-            den = np.where(fp > 0, fp, np.maximum(gn, 1e-300))
-            u = np.clip(u - f / den, lo, hi)
+            u = np.clip(u - _foot_step(val - dst_points, d1, d2), lo, hi)
         return u
 
     def src_eval012(self, u):
