@@ -12,15 +12,24 @@ Optionally the interior knots are then moved
 (:func:`sketchwb_core.refit.move_knots`: the same fit, minimised over the knot
 positions).  The steps are registered by name in :data:`METHODS`.
 
-Tolerance-driven reduction (:func:`remove_knots` with ``tol``) is greedy.
-With the least-squares step available it starts with *batches*: one copy
-each of the ``B`` knots with the smallest Tiller bounds goes in a single
-refit, ``B`` halving on failure (a cheap way through the knots that are
-clearly redundant; every accepted batch is a state the one-by-one process
-could reach).  Then one knot copy at a time: the candidates (one copy of
-each distinct interior knot) are ranked by Tiller's bound on the current
-curve (:func:`sketchwb_core.tiller.removal_bounds`); the best
-:data:`CANDIDATES_PER_STEP` are tried with every available method, each
+Tolerance-driven reduction (:func:`remove_knots` with ``tol``) of a
+non-rational curve with the least-squares or the standard step (``auto``,
+``lsq``, ``standard``) runs in *rounds* (:mod:`sketchwb_core.knot_removal_local`):
+every knot's removal is evaluated at once by a local refit of the few poles
+it touches (or Tiller's step), measured against the *original* curve on the
+spans it changes; first batches of clearly redundant knots go in one global
+least-squares refit each, then rounds of non-overlapping removals, a global
+refit where they stall; the result is certified once.  The work grows about
+linearly with the poles (``benchmarks/bench_knot_removal.py``).  Rational
+curves and ``method="optimal"`` take the greedy one-knot-at-a-time process
+below.
+
+That greedy process starts, with the least-squares step, with *batches*:
+one copy each of the ``B`` knots with the smallest Tiller bounds goes in a
+single refit, ``B`` halving on failure.  Then one knot copy at a time: the
+candidates (one copy of each distinct interior knot) are ranked by Tiller's
+bound on the current curve (:func:`sketchwb_core.tiller.removal_bounds`); the
+best :data:`CANDIDATES_PER_STEP` are tried with every available method, each
 result is measured against the *original* curve
 (:class:`sketchwb_core.refit.DeviationChecker`: dense samples at equal
 parameters and, if that is above the tolerance, the two-sided geometric
@@ -90,6 +99,7 @@ from .checks import real_number, whole_number
 from .distance_certified import certified_deviation
 from .optimal_knots import optimal_removal
 from .refit import DeviationChecker, Refitter, end_order
+from .knot_removal_local import certified_state, local_tolerance_removal
 from .tiller import interior_knots, removal_step
 
 __all__ = [
@@ -481,15 +491,17 @@ def remove_knots(
         Keep the end points, or also the end tangents.
     move : bool
         Move the knots (:func:`sketchwb_core.refit.move_knots`) when no more
-        can be removed, then go on (only in tolerance mode, with the
-        least-squares method).
+        can be removed, then go on (only in the greedy tolerance mode, with
+        the least-squares method: ``method="optimal"``; the rounds keep the
+        knots among the original ones).
     candidates : int
         Knots tried per step, best Tiller bound first, ``>= 1``.  The costly
         optimal step (a nonlinear knot placement on ``C''``) is tried on
         fewer: with ``auto`` on the :data:`AUTO_OPTIMAL_CANDIDATES` the other
         steps did best on (count mode) or, where they all fail, on
         :data:`OPTIMAL_CANDIDATES` (tolerance mode); alone, on at most
-        :data:`OPTIMAL_CANDIDATES`.
+        :data:`OPTIMAL_CANDIDATES`.  The rounds of the tolerance mode
+        (module doc) evaluate every knot and do not use it.
     max_seconds : float, optional
         Time budget in seconds (``>= 0``; ``None``: none).  It is checked
         between removals; when it has passed, the best curve so far is
@@ -531,7 +543,10 @@ def remove_knots(
     The work of one step is the ranking (a Tiller step per distinct knot) and
     a few refits and measurements, all linear in the number of poles (banded
     normal equations, a banded knot placement for the optimal step), so
-    ``auto`` costs a small factor over ``standard``.  Poles beyond
+    ``auto`` costs a small factor over ``standard``.  In tolerance mode the
+    rounds of local removals (:mod:`sketchwb_core.knot_removal_local`) make
+    the whole reduction about linear in the poles; ``auto`` then uses the
+    least-squares step (the optimal one only for ``method="optimal"``).  Poles beyond
     ``2**±200`` are scaled exactly (by a power of two) for the work.
 
     Examples
@@ -619,21 +634,56 @@ def _remove_count(curve, count, methods, ctx, candidates) -> KnotRemovalResult:
 
 
 def _remove_tol(curve, tol, methods, ctx, candidates, move) -> KnotRemovalResult:
-    """Greedy removals while the deviation stays within ``tol`` (module doc), then the final measurement."""
+    """Removals while the deviation stays within ``tol`` (module doc), then the final measurement."""
+    if _rounds_apply(curve, methods):
+        return _remove_tol_rounds(curve, tol, methods, ctx, candidates, move)
     limit = tol * (1.0 - SAFETY)
-    checker, budget = ctx.checker, ctx.budget
     current, steps = curve, []
     history: list[tuple[BSplineCurve, int, str]] = []
-    can_move = move and "lsq" in methods and ctx.fitter is not None
-    moved, moved_at, last = False, -1, "none"
-    stopped = ""
+    last, stopped = "none", ""
     if "lsq" in methods and ctx.fitter is not None:
-        current, batch_steps, stopped = _batches(current, ctx, checker, limit)
+        current, batch_steps, stopped = _batches(current, ctx, ctx.checker, limit)
         for st in batch_steps:
             steps.append(st)
         if batch_steps:
             last = "lsq"
             history.append((current, len(steps), last))
+    return _greedy_tol(curve, tol, methods, ctx, candidates, move, current, steps, history, last, stopped)
+
+
+def _rounds_apply(curve: BSplineCurve, methods: list[str]) -> bool:
+    """Whether the rounds of local removals (:mod:`sketchwb_core.knot_removal_local`) do the work."""
+    if not ROUNDS or curve.is_rational:
+        return False
+    return "lsq" in methods or methods == ["standard"]
+
+
+def _remove_tol_rounds(curve, tol, methods, ctx, candidates, move) -> KnotRemovalResult:
+    """Rounds of local removals (:func:`~sketchwb_core.knot_removal_local.local_tolerance_removal`),
+    certified once (:func:`~sketchwb_core.knot_removal_local.certified_state`)."""
+    limit = tol * (1.0 - SAFETY)
+    standard = "lsq" not in methods
+    name = "standard" if standard else "lsq"
+    res = local_tolerance_removal(curve, limit, ctx.end_order, standard=standard, budget=ctx.budget,
+                                  progress_label=f"{name} rounds")
+    steps: list[StepInfo] = [StepInfo(u, name, dev, n) for u, dev, n in res.removed]
+    stopped = ""
+    if res.stopped:
+        stopped = ctx.budget.stop_message(f"{len(steps)} removals (the tolerance may allow more)")
+        ctx.budget.warn(f"knot removal: {stopped}", stacklevel=4)
+    final, k, dv = certified_state(curve, res, tol)
+    label = name if k else "none"
+    return KnotRemovalResult(final, dv.hausdorff, dv.parametric, label, tuple(steps[:k]),
+                             curve.n_poles, final.n_poles, stopped)
+
+
+def _greedy_tol(curve, tol, methods, ctx, candidates, move, current, steps, history, last,
+                stopped) -> KnotRemovalResult:
+    """One knot at a time from ``current`` while the deviation stays within ``tol``, then the final measurement."""
+    limit = tol * (1.0 - SAFETY)
+    checker, budget = ctx.checker, ctx.budget
+    can_move = move and "lsq" in methods and ctx.fitter is not None
+    moved, moved_at = False, -1
     # The optimal step (a nonlinear fit of C'') costs far more than the others:
     # with other methods at hand it is tried only where they all fail.
     main = [m for m in methods if m != "optimal"] or methods
@@ -684,6 +734,10 @@ def _remove_tol(curve, tol, methods, ctx, candidates, move) -> KnotRemovalResult
                                      tuple(steps[:n]), curve.n_poles, cand.n_poles, stopped)
     return replace(_finish(curve, curve, [], "none"), stopped=stopped)
 
+
+#: Tolerance removal of non-rational curves with the standard or the least-squares
+#: step runs in rounds of local removals (:mod:`sketchwb_core.knot_removal_local`).
+ROUNDS = True
 
 #: Knots are moved (:meth:`sketchwb_core.refit.Refitter.move`, a finite-difference
 #: Jacobian: one refit per knot per step) only up to this many distinct interior knots.

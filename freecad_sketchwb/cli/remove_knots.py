@@ -10,9 +10,9 @@ curve's interior knot copies), the best one at every step; ``--tol T`` (a
 distance ``> 0``) removes as many as keep the two-sided distance between the
 input and the output at most ``T``.  ``--json`` prints
 ``{"poles_before", "poles_after", "max_deviation", "method", "stopped", ...}``,
-where ``max_deviation`` is the measured two-sided distance between the curves
-and ``method`` says how the output was made (``standard``, ``lsq``,
-``optimal``, ``+moved`` when knots were moved).  The curve may have any knot
+where ``max_deviation`` is a certified upper bound of the two-sided distance
+between the curves and ``method`` says how the output was made (``standard``,
+``lsq``, ``optimal``, ``+moved`` when knots were moved by count).  The curve may have any knot
 range and any (non-uniform, multiple) knots; rational curves take the
 standard method only.
 

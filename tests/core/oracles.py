@@ -87,3 +87,22 @@ def dense_projection(fvals: np.ndarray, x: np.ndarray, w: np.ndarray, j: int,
     K = np.block([[G, A.T], [A, np.zeros((A.shape[0], A.shape[0]))]])
     sol = np.linalg.lstsq(K, np.vstack([rhs, np.array(vals)]), rcond=None)[0]
     return sol[:m]
+
+
+def polyline_hausdorff(a, b, n: int = 6001, fine: int = 60001) -> float:
+    """Brute-force two-sided distance: ``n`` samples of each curve against a fine polyline
+    (segments, not only vertices) of ``fine`` samples of the other."""
+    from scipy.spatial import cKDTree
+
+    out = 0.0
+    for c, o in ((a, b), (b, a)):
+        P = c(np.linspace(*c.domain, n))
+        Y = o(np.linspace(*o.domain, fine))
+        _, idx = cKDTree(Y).query(P)
+        best = np.linalg.norm(P - Y[idx], axis=1)
+        for lo in (np.clip(idx - 1, 0, fine - 2), np.clip(idx, 0, fine - 2)):
+            A, D = Y[lo], Y[lo + 1] - Y[lo]
+            s = np.clip(np.einsum("ij,ij->i", P - A, D) / np.einsum("ij,ij->i", D, D), 0, 1)
+            best = np.minimum(best, np.linalg.norm(P - A - s[:, None] * D, axis=1))
+        out = max(out, float(best.max()))
+    return out

@@ -5,14 +5,13 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 import sketchwb_core.knot_removal as kr
 from sketchwb_core.bspline import BSplineCurve, CurveError
 from sketchwb_core.knot_insertion import insert_knot
 from sketchwb_core.knot_removal import remove_knot, remove_knots
 from sketchwb_core.refit import lsq_refit
-from oracles import cox_de_boor, cox_de_boor_derivative, gauss_nodes
+from oracles import cox_de_boor, cox_de_boor_derivative, gauss_nodes, polyline_hausdorff
 
 
 def curve(p, n_inner=8, seed=0, a=0.0, b=1.0, mults=None, dim=2, rational=False, wiggle=0.3):
@@ -28,18 +27,7 @@ def curve(p, n_inner=8, seed=0, a=0.0, b=1.0, mults=None, dim=2, rational=False,
 
 def dense_hausdorff(a, b, n=6001, fine=60001):
     """Brute force: samples of each curve against a fine polyline of the other."""
-    out = 0.0
-    for c, o in ((a, b), (b, a)):
-        P = c(np.linspace(*c.domain, n))
-        Y = o(np.linspace(*o.domain, fine))
-        _, idx = cKDTree(Y).query(P)
-        best = np.linalg.norm(P - Y[idx], axis=1)
-        for lo in (np.clip(idx - 1, 0, fine - 2), np.clip(idx, 0, fine - 2)):
-            A, D = Y[lo], Y[lo + 1] - Y[lo]
-            s = np.clip(np.einsum("ij,ij->i", P - A, D) / np.einsum("ij,ij->i", D, D), 0, 1)
-            best = np.minimum(best, np.linalg.norm(P - A - s[:, None] * D, axis=1))
-        out = max(out, float(best.max()))
-    return out
+    return polyline_hausdorff(a, b, n, fine)
 
 
 @pytest.mark.parametrize("p", [1, 2, 3, 4, 5])
