@@ -132,16 +132,23 @@ class SmoothSession:
     Parameters
     ----------
     links : optional
-        A source as for :func:`make_smooth`; or give ``curve``.
+        A source as for :func:`make_smooth`; or give ``curve`` or ``resolved``.
     curve : BSplineCurve, optional
     samples : int, optional
         Display samples (default :func:`display_samples`).
+    resolved : ResolvedCurve, optional
+        A source already resolved (:func:`.sources.resolve_curve`): the session
+        then touches no document object, so it can be built in a worker thread
+        while the selection was read in the GUI thread.
 
     ``points(L, c)`` gives the display polyline ``(samples, 3)`` of exactly the
-    curve ``make_smooth`` would create with level ``L`` and continuity ``c``.
+    curve ``make_smooth`` would create with level ``L`` and continuity ``c``;
+    ``deviation_bound(L, c)`` a certified upper bound of its distance from the
+    source in linear time (for a readout at every slider step), ``deviation(L, c)``
+    the distance the object reports.
     """
 
-    def __init__(self, links: Any = None, curve=None, samples: int | None = None):
+    def __init__(self, links: Any = None, curve=None, samples: int | None = None, resolved=None):
         import numpy as np
         from scipy.interpolate import BSpline
 
@@ -151,8 +158,9 @@ class SmoothSession:
 
         self.description = ""
         self.conversion = None
-        if curve is None:
+        if resolved is None and curve is None:
             resolved = resolve_curve(normalise_links(links), what="Smooth")
+        if resolved is not None:
             curve = resolved.curve
             self.description = resolved.description
             self.conversion = resolved.conversion
@@ -168,6 +176,7 @@ class SmoothSession:
         self._design = {
             k: BSpline.design_matrix(self.u, level_knots(k), 3).tocsr() for k in range(self.mr.lowest, self.finest + 1)
         }
+        self._refit_bound: float | None = None
 
     @property
     def n_samples(self) -> int:
@@ -187,6 +196,42 @@ class SmoothSession:
 
     def curve(self, level: float, continuity: str):
         return self.mr.curve(level, continuity)
+
+    @property
+    def refit_bound_known(self) -> bool:
+        """:meth:`refit_bound` is computed (so :meth:`deviation_bound` costs linear time only)."""
+        return self._refit_bound is not None
+
+    def refit_bound(self) -> float:
+        """Certified upper bound of the Hausdorff distance between the uniform refit and the
+        source (0 when the source is on a uniform level already); computed once."""
+        if self._refit_bound is None:
+            from sketchwb_core.distance_certified import hausdorff_bound
+            from sketchwb_core.smoothing import DEVIATION_RTOL
+
+            self._refit_bound = 0.0 if self.fine is self.source else float(
+                hausdorff_bound(self.fine, self.source, DEVIATION_RTOL).value)
+        return self._refit_bound
+
+    def deviation_bound(self, level: float, continuity: str, poles=None) -> float:
+        """A certified upper bound of :meth:`deviation`, in time linear in the poles.
+
+        The result's poles (``poles``: ``(k, P)`` from :meth:`poles`, to save
+        computing them again) are refined exactly to the refit's finest level
+        (the refinement matrices :math:`P^j`, thesis 4.2); the difference from
+        the refit is then one B-spline on the finest knots, so the largest
+        pole difference bounds the parametric distance (convex hull property),
+        which bounds the Hausdorff distance; the triangle inequality adds
+        :meth:`refit_bound`.
+        """
+        import numpy as np
+        from sketchwb_core.filterbank import refinement_matrix
+
+        k, P = self.poles(level, continuity) if poles is None else poles
+        for j in range(k + 1, self.mr.finest + 1):
+            P = refinement_matrix(j) @ P
+        D = P - self.mr.levels[self.mr.finest]
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", D, D)))) + self.refit_bound()
 
     def deviation(self, level: float, continuity: str) -> float:
         """Hausdorff distance of the result from the source, certified (as the object reports)."""

@@ -1,14 +1,21 @@
 """The Fit task panel: level (or automatic), tremor filter, live preview.
 
 The points are resolved once when the panel opens (vertices in selection
-order, a polyline's vertices, or samples along a wire) and shown as markers;
-each change of an input refits them (:func:`~freecad_sketchwb.features.fit.fit_points`)
-and redraws the curve.  OK commits ``make_fit(...)`` (edit mode: the object's
-new settings) as one undo step; Cancel leaves the document untouched.
+order, a polyline's vertices, or samples along a wire) and shown as markers
+at once; each change of an input refits them
+(:func:`~freecad_sketchwb.features.fit.fit_points`, with the display samples
+of the result) in a worker thread (:mod:`.worker`: a new input supersedes the
+fit in progress, Cancel stops it), a busy bar showing meanwhile, and the curve
+is redrawn when the fit arrives.  OK commits ``make_fit(...)`` (edit mode: the
+object's new settings) as one undo step; an OK pressed while the fit of the
+current settings is computed commits once it is there and fits (an input the
+fit refuses is shown, and OK then refuses too); Cancel leaves the document
+untouched.
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any, Sequence
 
 from PySide import QtGui
@@ -20,6 +27,21 @@ __all__ = ["FitTaskPanel"]
 #: Display samples of the fitted curve: per pole, within bounds.
 SAMPLES_PER_POLE = 16
 MIN_SAMPLES, MAX_SAMPLES = 256, 16384
+
+
+def _fit_and_sample(points, level, tremor_filter, strength):
+    """In the worker: the fit of the points and its display polyline ``(n, 3)``."""
+    import numpy as np
+
+    from freecad_sketchwb.features.fit import fit_points
+
+    out = fit_points(points, level, tremor_filter, strength)
+    c = out.curve
+    n = int(min(MAX_SAMPLES, max(MIN_SAMPLES, SAMPLES_PER_POLE * c.n_poles)))
+    P = c.sample(n)
+    if P.shape[1] == 2:
+        P = np.c_[P, np.zeros(n)]
+    return out, P
 
 
 class FitTaskPanel(PreviewPanel):
@@ -69,8 +91,15 @@ class FitTaskPanel(PreviewPanel):
 
         self.result_label = QtGui.QLabel("")
         self.result_label.setWordWrap(True)
+        self.result_label.setObjectName("sketchwbFitResult")
         self.layout.addWidget(self.result_label)
+        self.busy = self.busy_indicator("sketchwbFit")
         self.finish_layout()
+        self.fit_job = self.worker("fit")
+        self.shown_key = None  # the settings whose fit is drawn (or refused)
+        self.fit_ms = float("nan")
+        self.last_update_ms = float("nan")
+        self._requested_at = time.perf_counter()
 
         self.level_spin.setValue(-1 if level is None else int(level))
         self.filter_box.setChecked(bool(tremor_filter))
@@ -100,23 +129,57 @@ class FitTaskPanel(PreviewPanel):
         self.strength_spin.setEnabled(on)
         self.refresh()
 
-    def compute(self) -> None:
+    def settings(self) -> tuple:
+        return (self.level, self.tremor_filter, self.strength)
+
+    def refresh(self) -> None:
+        """Ask the worker for the fit of the current settings (the one in progress is superseded)."""
+        if self.closed:
+            return
+        if self.ok_pending:
+            self.withdraw_ok()
+        key = self.settings()
+        points = self.resolved.points
+        self._requested_at = time.perf_counter()
+        self.busy.start(f"fitting {points.shape[0]} points...")
+        self.fit_job.submit(key, lambda _report: _fit_and_sample(points, *key), self._on_fit)
+
+    def _on_fit(self, key, value, err, ms) -> None:
         import numpy as np
 
-        from freecad_sketchwb.features.fit import fit_points
+        from sketchwb_core.bspline import CurveError
 
-        out = fit_points(self.resolved.points, self.level, self.tremor_filter, self.strength)
-        c = out.curve
-        n = int(min(MAX_SAMPLES, max(MIN_SAMPLES, SAMPLES_PER_POLE * c.n_poles)))
-        P = c.sample(n)
-        if P.shape[1] == 2:
-            P = np.c_[P, np.zeros(n)]
-        self.preview.set_points(P)
-        rms = float(np.sqrt(np.mean(out.residuals**2)))
-        self.result_label.setText(
-            f"{out.fit.points.shape[0]} points -> {c.n_poles} poles (level {out.level:g}); "
-            f"distance of the points: max {out.residuals.max():.4g} mm, rms {rms:.4g} mm"
-        )
+        if self.closed or key != self.settings():
+            return  # stale: a newer fit is on its way
+        self.busy.stop()
+        self.shown_key = key
+        self.fit_ms = ms
+        if err is not None:
+            self.valid = False
+            self.error_label.setText(str(err) if isinstance(err, CurveError) else f"{type(err).__name__}: {err}")
+            self.preview.clear()
+            self.result_label.setText("")
+        else:
+            out, P = value
+            self.valid = True
+            if not self.ok_pending:
+                self.error_label.setText("")
+            self.preview.set_points(P)
+            c = out.curve
+            rms = float(np.sqrt(np.mean(out.residuals**2)))
+            self.result_label.setText(
+                f"{out.fit.points.shape[0]} points -> {c.n_poles} poles (level {out.level:g}); "
+                f"distance of the points: max {out.residuals.max():.4g} mm, rms {rms:.4g} mm"
+            )
+        self.last_update_ms = (time.perf_counter() - self._requested_at) * 1e3
+        self.result_arrived()
+
+    def commit_ready(self) -> bool:
+        """OK commits once the fit of the current settings is shown (and valid: :meth:`accept`)."""
+        return self.shown_key == self.settings() and not self.fit_job.busy
+
+    def show_finishing(self) -> None:
+        self.busy.say("finishing: OK commits the fit as soon as it is ready")
 
     def commands(self) -> list[str]:
         if self.edit_object is not None:

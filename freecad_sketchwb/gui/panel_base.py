@@ -13,6 +13,9 @@
   :mod:`.worker`); Cancel and close stop them.  A panel whose OK needs a readout
   (:meth:`PreviewPanel.commit_ready`) does not block when OK comes early: it says
   "finishing..." and commits when the result arrives (:meth:`PreviewPanel.result_arrived`).
+* What a panel computes when it opens (a multiresolution, a first fit) runs in
+  a worker too: the panel shows at once what it knows (the source, its
+  poles) with a :class:`BusyIndicator`, and the rest when it arrives.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from PySide import QtCore, QtGui
 from .resources import icon_path
 
 __all__ = ["PreviewPanel", "run_transaction", "links_code", "open_panels", "ERROR_STYLE", "spin_row", "debounce",
-           "add_label", "combo_row", "select_text", "FINISHING"]
+           "add_label", "combo_row", "select_text", "FINISHING", "BusyIndicator"]
 
 FINISHING = "finishing: OK commits the result as soon as it is ready"
 
@@ -95,6 +98,7 @@ class PreviewPanel:
         self.ok_pending = False
         self._workers: list = []
         self._timers: list = []
+        self._busy: list = []
         self.preview = CurvePreview(markers=markers)
         _OPEN.add(self)
 
@@ -107,6 +111,12 @@ class PreviewPanel:
         self._workers.append(job)
         return job
 
+    def busy_indicator(self, name: str, layout=None) -> "BusyIndicator":
+        """A :class:`BusyIndicator` added to ``layout`` (default the panel's), stopped on close."""
+        b = BusyIndicator(self.layout if layout is None else layout, self.form, name)
+        self._busy.append(b)
+        return b
+
     def timer(self, msec: int, slot) -> QtCore.QTimer:
         """A single-shot timer of this panel (a debounce; counted by :attr:`idle`, stopped on close)."""
         t = debounce(self.form, msec, slot)
@@ -115,7 +125,10 @@ class PreviewPanel:
 
     @property
     def idle(self) -> bool:
-        """Nothing waiting or computing: every readout shows the current inputs."""
+        """Nothing waiting or computing: every readout shows the current inputs (a closed
+        panel stopped everything; its timers may be gone with its form)."""
+        if self.closed:
+            return True
         return not any(w.busy for w in self._workers) and not any(t.isActive() for t in self._timers)
 
     def _stop_workers(self) -> None:
@@ -123,6 +136,8 @@ class PreviewPanel:
             t.stop()
         for w in self._workers:
             w.close()
+        for b in self._busy:
+            b.stop()
 
     def commit_ready(self) -> bool:
         """Whether OK can commit now; panels whose OK needs a readout still computing say False."""
@@ -136,13 +151,20 @@ class PreviewPanel:
         self.error_label.setText(FINISHING)
 
     def result_arrived(self) -> None:
-        """Subclasses call this after showing a readout: an OK that waited for it commits now."""
+        """Subclasses call this after showing a readout: an OK that waited for it commits on the
+        next event-loop pass (not inside the worker's delivery, whose timer the closing panel
+        deletes with its form)."""
         if self.ok_pending and not self.closed and self.commit_ready():
-            self.ok_pending = False
-            if self.valid:
-                PreviewPanel.accept(self)
-            else:
-                App.Console.PrintError(f"sketchwb {self.TITLE}: {self.error_label.text()}\n")
+            QtCore.QTimer.singleShot(0, self._commit_waiting)
+
+    def _commit_waiting(self) -> None:
+        if not (self.ok_pending and not self.closed and self.commit_ready()):
+            return
+        self.ok_pending = False
+        if self.valid:
+            PreviewPanel.accept(self)
+        else:
+            App.Console.PrintError(f"sketchwb {self.TITLE}: {self.error_label.text()}\n")
 
     def withdraw_ok(self) -> None:
         """An input changed while OK waited: that OK no longer stands."""
@@ -252,6 +274,57 @@ class PreviewPanel:
 
     def needsFullSpace(self) -> bool:
         return False
+
+
+class BusyIndicator:
+    """Qt's busy bar (no known end) and a line saying what is computing and for how long.
+
+    ``start(text)`` shows both and counts the seconds from then (updated by a timer of
+    ``parent``), ``say(text)`` changes the text and keeps the count, ``stop()`` hides them.
+    ``name`` is the object name prefix (``<name>Busy`` bar, ``<name>BusyText`` label).
+    """
+
+    def __init__(self, layout, parent: QtGui.QWidget, name: str):
+        import time
+
+        self._clock = time.perf_counter
+        self.bar = QtGui.QProgressBar()
+        self.bar.setObjectName(f"{name}Busy")
+        self.bar.setRange(0, 0)
+        self.bar.setTextVisible(False)
+        self.bar.setMaximumHeight(10)
+        layout.addWidget(self.bar)
+        self.label = add_label(layout, "", f"{name}BusyText")
+        self._text = ""
+        self._since = 0.0
+        self._timer = QtCore.QTimer(parent)
+        self._timer.setInterval(100)
+        self._timer.timeout.connect(self._tick)
+        self.stop()
+
+    @property
+    def active(self) -> bool:
+        return self._timer.isActive()
+
+    def start(self, text: str) -> None:
+        self._since = self._clock()
+        self.say(text)
+        self._timer.start()
+
+    def say(self, text: str) -> None:
+        self._text = text
+        self.bar.setVisible(True)
+        self.label.setVisible(True)
+        self._tick()
+
+    def _tick(self) -> None:
+        self.label.setText(f"{self._text} ({self._clock() - self._since:.1f} s)")
+
+    def stop(self) -> None:
+        self._timer.stop()
+        self.bar.setVisible(False)
+        self.label.setVisible(False)
+        self.label.setText("")
 
 
 def spin_row(label: str, widget: QtGui.QWidget) -> QtGui.QHBoxLayout:

@@ -16,8 +16,8 @@ one undo step; Cancel leaves the document untouched.
 from __future__ import annotations
 
 import time
+
 from .level_controls import DEVIATION_DELAY_MS, STEPS_PER_LEVEL, LevelPanel
-from .panel_base import add_label
 
 __all__ = ["SmoothSegmentTaskPanel", "STEPS_PER_LEVEL", "DEVIATION_DELAY_MS"]
 
@@ -28,23 +28,31 @@ class SmoothSegmentTaskPanel(LevelPanel):
     TRANSACTION = "Smooth segment"
 
     MARKERS = True
+    #: The session reads the chain's edges from the document (segment_chain), so it is built
+    #: in the GUI thread; a segment is a piece of a curve, its refit small.
+    OPEN_IN_WORKER = False
+    BUSY_NAME = "sketchwbSegLevel"
 
-    def make_session(self, links):
+    def prepare(self, links):
+        return links
+
+    def make_session(self, links, report):
         from freecad_sketchwb.features.smooth_segment import SmoothSegmentSession
 
         return SmoothSegmentSession(links)
+
+    def source_text(self, s) -> str:
+        if s is None:
+            return ""
+        return (f"Source: {s.description}\nsegment {s.chain.index + 1} of {len(s.chain.segments)}: "
+                f"{s.segment.n_poles} poles, degree {s.segment.degree}; finest level {s.finest} "
+                f"({2 ** s.finest + 3} poles after the refit)")
 
     def _build(self, level: float | None, continuity: str | None) -> None:
         from freecad_sketchwb.features.smooth_segment import CONTINUITIES
 
         s = self.session
         self.result = None
-        n = len(s.chain.segments)
-        add_label(
-            self.layout,
-            f"Source: {s.description}\nsegment {s.chain.index + 1} of {n}: {s.segment.n_poles} poles, "
-            f"degree {s.segment.degree}; finest level {s.finest} ({2 ** s.finest + 3} poles after the refit)",
-        )
         self.add_level_controls(
             s.finest, "Level of the segment (coarse - fine):",
             ("sketchwbSegLevelSlider", "sketchwbSegLevelSpin", "sketchwbSegContinuity"), CONTINUITIES,

@@ -210,6 +210,8 @@ class LatestJob:
                 self._running = None
                 if not job.cancelled and not self.closed and not isinstance(job.error, Cancelled):
                     job.on_done(job.key, job.value, job.error, job.ms)
+        if self.closed:  # the callback closed the panel (and this job with it): its timer is gone
+            return
         if self._running is None and self._pending is not None:
             self._start_pending()
         if self._running is None and self._pending is None:
