@@ -161,3 +161,129 @@ def test_wheel_in_a_fresh_venv_imports_every_headless_module(tmp_path):
     assert helped.returncode == 0, helped.stderr[-3000:]
     for command in ("fit", "smooth", "segment", "remove-knots", "optimal-knots", "batch", "demo"):
         assert command in helped.stdout
+
+
+# ------------------------------------------------------------ package.xml (the FreeCAD addon's metadata)
+PKG_NS = {"p": "https://wiki.freecad.org/Package_Metadata"}
+#: What a placeholder address or a stand-in domain looks like.
+PLACEHOLDER = ("example", "invalid", "noreply", "localhost", "todo", "changeme", "your", "@test")
+
+
+def _package_xml():
+    import xml.etree.ElementTree as ET
+
+    return ET.parse(ROOT / "package.xml").getroot()
+
+
+def _command_menus() -> list[str]:
+    """The MENU text of every class in gui/commands.py's COMMANDS tuple, read from the source (no FreeCAD)."""
+    tree = ast.parse((ROOT / "freecad_sketchwb" / "gui" / "commands.py").read_text())
+    menus: dict[str, str] = {}
+    listed: list[str] = []
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            for stmt in node.body:
+                if (isinstance(stmt, ast.Assign) and any(getattr(t, "id", "") == "MENU" for t in stmt.targets)
+                        and isinstance(stmt.value, ast.Constant)):
+                    menus[node.name] = stmt.value.value
+        elif isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "COMMANDS" for t in node.targets):
+            listed = [e.id for e in node.value.elts]
+    assert listed, "gui/commands.py has no COMMANDS tuple"
+    return [menus[name] for name in listed]
+
+
+def test_package_xml_names_urls_people_and_every_command():
+    import re
+
+    root = _package_xml()
+    get = lambda path: root.find(path, PKG_NS)  # noqa: E731
+    urls = {u.get("type"): u for u in root.findall("p:url", PKG_NS)}
+    assert {"repository", "bugtracker"} <= set(urls)
+    repo = urls["repository"].text.strip()
+    assert re.fullmatch(r"https://github\.com/[\w.-]+/[\w.-]+", repo), repo
+    assert urls["repository"].get("branch")
+    assert urls["bugtracker"].text.strip() == repo + "/issues"
+    assert all(u.text.strip().startswith(repo) for u in urls.values())
+    people = root.findall("p:maintainer", PKG_NS) + root.findall("p:author", PKG_NS)
+    assert {p.tag.split("}")[1] for p in people} == {"maintainer", "author"}
+    domains = set()
+    for p in people:
+        email = p.get("email", "")
+        assert re.fullmatch(r"[\w.+-]+@[\w-]+(\.[\w-]+)+", email), email
+        assert not any(word in email.lower() for word in PLACEHOLDER), email
+        assert p.text and p.text.strip()
+        domains.add(email.split("@")[1])
+    assert len(domains) == 1, domains
+    # the description names every command of the workbench, in toolbar order
+    text = get("p:description").text
+    menus = _command_menus()
+    at = [text.find(m) for m in menus]
+    assert all(i >= 0 for i in at), [m for m, i in zip(menus, at) if i < 0]
+    assert at == sorted(at)
+    wb = get("p:content/p:workbench")
+    assert all(m in wb.find("p:description", PKG_NS).text for m in menus)
+    # the rest of the record agrees with the project's other files
+    version = re.search(r'^version\s*=\s*"([^"]+)"', (ROOT / "pyproject.toml").read_text(), re.M).group(1)
+    pymin = re.search(r'^requires-python\s*=\s*">=([\d.]+)"', (ROOT / "pyproject.toml").read_text(), re.M).group(1)
+    assert get("p:version").text == version and get("p:pythonmin").text == pymin
+    assert get("p:license").text == "LGPL-2.1-or-later"
+    assert get("p:freecadmin").text
+    assert (ROOT / get("p:icon").text).is_file() and (ROOT / wb.find("p:icon", PKG_NS).text).is_file()
+    assert wb.find("p:subdirectory", PKG_NS).text == "./"
+    assert f"class {wb.find('p:classname', PKG_NS).text}(" in (ROOT / "InitGui.py").read_text()
+    assert root.findall("p:tag", PKG_NS)
+
+
+FREECAD_PROBE = """
+import json
+import FreeCAD as App
+m = App.Metadata({path!r})
+wb = m.Content["workbench"][0]
+out = {{"name": m.Name, "version": m.Version, "urls": m.Urls, "maintainer": m.Maintainer, "author": m.Author,
+       "license": m.License, "description": m.Description, "icon": m.Icon, "freecadmin": m.FreeCADMin,
+       "supported": m.supportsCurrentFreeCAD(), "depend": [d["package"] for d in m.Depend],
+       "workbench": {{"name": wb.Name, "classname": wb.Classname, "subdirectory": wb.Subdirectory, "icon": wb.Icon}}}}
+try:  # the Addon Manager's own reading of the record, where FreeCAD ships it
+    import Addon
+    a = Addon.Addon("sketchwb", "", Addon.Addon.Status.NOT_INSTALLED, "main")
+    a.load_metadata_file({path!r})
+    out["addon_manager"] = {{"url": a.url, "branch": a.branch, "workbench": a.contains_workbench(),
+                            "requires": sorted(a.requires), "version_ok": a.version_is_ok(a.metadata)}}
+except ImportError:
+    out["addon_manager"] = None
+print("METADATA " + json.dumps(out))
+"""
+
+
+def test_freecad_reads_package_xml(tmp_path):
+    """FreeCAD's own parser (``App.Metadata``) and the Addon Manager read the record without error."""
+    import json
+
+    freecadcmd = shutil.which("freecadcmd") or shutil.which("FreeCADCmd")
+    if freecadcmd is None:
+        pytest.skip("freecadcmd is not installed: FreeCAD's reading of package.xml is not checked here")
+    script = tmp_path / "probe.py"
+    script.write_text(FREECAD_PROBE.format(path=str(ROOT / "package.xml")))
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("XDG_", "FREECAD_", "PYTHON"))}
+    env.update(HOME=str(home), XDG_DATA_HOME=str(home / ".local/share"), XDG_CONFIG_HOME=str(home / ".config"))
+    run = subprocess.run([freecadcmd, str(script)], capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path)
+    lines = [ln for ln in (run.stdout + run.stderr).splitlines() if ln.startswith("METADATA ")]
+    assert lines, (run.stdout + run.stderr)[-3000:]
+    meta = json.loads(lines[-1][len("METADATA "):])
+    root = _package_xml()
+    urls = {u.get("type"): u.text.strip() for u in root.findall("p:url", PKG_NS)}
+    assert meta["name"] == "sketchwb" and meta["version"] == root.find("p:version", PKG_NS).text
+    assert {u["type"]: u["location"] for u in meta["urls"]} == urls
+    assert [m["email"] for m in meta["maintainer"]] == [root.find("p:maintainer", PKG_NS).get("email")]
+    assert [a["email"] for a in meta["author"]] == [root.find("p:author", PKG_NS).get("email")]
+    assert all(m in meta["description"] for m in _command_menus())
+    assert meta["supported"] and meta["license"][0]["name"] == "LGPL-2.1-or-later"
+    assert sorted(meta["depend"]) == ["numpy", "scipy"]
+    assert meta["workbench"] == {"name": "Sketchwb", "classname": "SketchwbWorkbench", "subdirectory": "./",
+                                 "icon": "icons/workbench.svg"}
+    am = meta["addon_manager"]
+    if am is not None:
+        assert am["url"] == urls["repository"] and am["branch"] == "main"
+        assert am["workbench"] and am["version_ok"] and {"numpy", "scipy"} <= set(am["requires"])
