@@ -10,12 +10,15 @@ smoothing   smoothing of any curve, the tremor filter
 slider      display points at any real level, for interactive sliders
 segmentation feature points (thesis 4.6 and a multiscale default)
 splitting   exact splitting at feature points, per-segment smoothing with C0/C1 joins
-knot_insertion, tiller, knot_removal  knot insertion, Tiller's removal, tolerance-driven reduction
+knot_insertion, tiller, knot_removal, knot_removal_local  knot insertion, Tiller's removal, tolerance-driven reduction (its near-linear local form)
 refit       poles on given knots: L2 and minimax (Lawson) refits, knot moving, the in-loop deviation check
 distance_estimate   sampled estimates of the distance between curves (fast, may fall short)
 distance_certified  certified upper bounds and refined values of that distance
 expr, real_function, l1_error, l1_linear, optimal_knots  safe formulas; L1-best linear splines with optimal knots (thesis 2.2-2.5)
 points_io   reading points, strokes and curves
+primitives, sketch_constraints, stroke_sketch  lines, arcs, circles and free curves of a stroke, their constraints
+primitive_maps  rigid maps of those primitives into another plane frame
+curvature, curvature_polynomials, fairness  curvature, combs, and the fairness report (extrema, joins, jumps)
 checks      checked numbers (levels, tolerances, thresholds) with one wording of their errors
 budget      time budgets and progress reports of long computations (best result so far when time runs out)
 atomic_write safe output files: refused special files, unique temp file, fsync, atomic rename

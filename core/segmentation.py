@@ -62,13 +62,25 @@ Two methods, selected by name (:data:`METHODS`), both on the filtered curve
     :math:`E_h` is accepted when :math:`E_h \\ge` ``threshold`` x 180 degrees
     (default :data:`CORNER_TURN`), or when :math:`E_h \\ge` half of that and
     the pen moved slower than :data:`SLOW_SPEED` times its median speed
-    within :math:`\\pm h` (the pen slows down at corners; Sezgin, Stahovich &
+    within :math:`\\pm h` (not within :data:`SPEED_END_FRACTION` of the length
+    from an end, where the pen is slow anyway) (the pen slows down at corners; Sezgin, Stahovich &
     Davis, PUI 2001) - the speed cue only when pen times are given; coarser
     scales only add points farther than :data:`NMS_RADIUS` :math:`h` from
     those already accepted, and their windows stop at accepted points (the
     curve is, in effect, split there and each piece looked at more coarsely).
     Points within :data:`END_FRACTION` of the length from either end are not
-    proposed (pen hooks at the stroke ends).
+    proposed (pen hooks at the stroke ends), except at the fine scales: at the
+    scale :math:`h` the zone is :math:`\\min(` :data:`END_FRACTION` :math:`\\ell,`
+    :data:`END_SPANS` :math:`h)`, and the windows of a point near an end are
+    cut at the end (shorter arms, the excess compared on the lengths used),
+    so a corner at 5 % of the length from an end is still found (pen hooks,
+    the short ticks at the ends, are removed before: :func:`end_hooks`).
+
+    Accepted points of a pen stroke are then moved onto the sharpest turn of
+    the samples near them (:func:`refine_on_samples`), and the stroke is
+    refitted piece by piece between them (:func:`corner_curve`), so that the
+    returned curve passes through the corners the samples show instead of
+    rounding them off.
 
     The constants were tuned on the real strokes of subjects s02 and s03
     (``../shared/data/strokes``, classes with an implied corner count) and are
@@ -93,6 +105,8 @@ Defined results (documented behaviour)
   point.
 * A closed stroke (start = end): treated as an open curve whose ends meet;
   the closing point is an end, never proposed; a corner there is not interior.
+* A pen hook (a short sharp tick at an end of a stroke): :func:`segment_stroke`
+  drops its samples (:func:`end_hooks`); a closed stroke keeps them.
 * One wild sample (a spike): :func:`segment_stroke` drops a single sample that
   lies farther than :data:`SPIKE_FACTOR` median steps from both neighbours
   while the neighbours are close together (:func:`drop_spikes`); the result is
@@ -161,9 +175,23 @@ __all__ = [
     "CORNER_TURN",
     "SLOW_SPEED",
     "END_FRACTION",
+    "END_SPANS",
+    "SPEED_END_FRACTION",
     "NMS_RADIUS",
     "MERGE_RADIUS",
     "SPIKE_FACTOR",
+    "clean_samples",
+    "end_hooks",
+    "HOOK_TURN",
+    "HOOK_FRACTION",
+    "sample_turning",
+    "refine_on_samples",
+    "corner_curve",
+    "sample_roughness",
+    "REFINE_REACH",
+    "REFINE_ARM",
+    "REFINE_ARM_SAMPLES",
+    "REFINE_TIE",
 ]
 
 METHODS = ("multiscale", "thesis")
@@ -190,13 +218,37 @@ SLOW_TURN_FACTOR = 0.5
 #: ... when the speed falls below this fraction of the median pen speed within +-h.
 SLOW_SPEED = 0.4
 #: No point within this fraction of the length from either end (pen hooks).
-END_FRACTION = 0.08
+END_FRACTION = 0.05
+#: ... or, at the scale h, within END_SPANS * h if that is less: fine scales,
+#: whose windows shrink at the ends, still see a corner near an end.
+END_SPANS = 3.0
+#: The pen is slow near the ends whatever it draws: no speed cue within this fraction of the length.
+SPEED_END_FRACTION = 0.08
 #: At each scale, points closer than NMS_RADIUS * h to a stronger or an accepted one are dropped.
 NMS_RADIUS = 1.5
 #: Relative-speed window: +- this many samples.
 SPEED_WINDOW = 2
 #: A sample farther than this many median steps from both neighbours is wild.
 SPIKE_FACTOR = 8.0
+#: Refinement on the samples: the search reaches this fraction of the way to the
+#: neighbouring accepted point (or stroke end) on each side.
+REFINE_REACH = 0.3
+#: Arms of the sample turning angle: this fraction of the stroke's length ...
+REFINE_ARM = 2.0**-6
+#: ... but at least this many median sample steps.
+REFINE_ARM_SAMPLES = 2.0
+#: Samples turning within this fraction of the sharpest turn tie; the pen's slowest wins.
+REFINE_TIE = 0.1
+#: Pen hooks: a turn sharper than HOOK_TURN degrees within HOOK_FRACTION of the length from an end ...
+HOOK_TURN = 80.0
+HOOK_FRACTION = 0.04
+#: ... measured with arms of HOOK_ARM of the length; strokes of fewer samples are left alone.
+HOOK_ARM = 0.02
+HOOK_MIN_SAMPLES = 12
+#: Samples whose polyline is longer than ROUGH_LIMIT times that of every ROUGH_STRIDE-th
+#: sample are mostly noise: no hook removal, no refinement on single samples.
+ROUGH_STRIDE = 4
+ROUGH_LIMIT = 1.5
 #: Finest fit level :func:`stroke_level` chooses: spans of 1/1024 of the stroke
 #: are far below the finest analysis scale (1/64), and the cost stays flat in N.
 SEGMENT_MAX_LEVEL = 10
@@ -212,6 +264,10 @@ class Segmentation:
         ``"thesis"`` or ``"multiscale"``.
     curve : BSplineCurve
         The (filtered) curve that was segmented; ``params`` lie in its domain.
+        For a pen stroke segmented by the multiscale rule
+        (:func:`segment_stroke`), the filtered stroke refitted piece by piece
+        between the points (:func:`corner_curve`): it passes through the
+        corner samples and is sharp there.
     params : ndarray, shape (k,)
         Interior parameters of the points, increasing; the two ends excluded.
     points : ndarray, shape (k, 2)
@@ -479,11 +535,12 @@ def _multiscale(
     rho = None
     if speed is not None:
         rho = np.interp(u, speed[0], speed[1])
-    inner = (s > END_FRACTION * ell) & (s < (1.0 - END_FRACTION) * ell)
     accepted: list[int] = []
     strength = np.zeros(u.size)
     for lev in sorted(SCALE_LEVELS, reverse=True):  # fine to coarse
         h = ell * 2.0**-lev
+        zone = min(END_FRACTION * ell, END_SPANS * h)
+        inner = (s > zone) & (s < ell - zone)
         bounds = np.r_[0.0, np.sort(s[accepted]), ell]
         k = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, bounds.size - 2)
         E = _turning_excess(s, X, h, COARSE_RATIO, bounds[k], bounds[k + 1])
@@ -493,7 +550,7 @@ def _multiscale(
         for i in cand:
             if E[i] >= hi_turn:
                 ok.append(i)
-            elif rho is not None:
+            elif rho is not None and SPEED_END_FRACTION * ell < s[i] < (1.0 - SPEED_END_FRACTION) * ell:
                 near = np.abs(s - s[i]) <= h
                 r = rho[near]
                 r = r[np.isfinite(r)]
@@ -680,6 +737,150 @@ def relative_speed(points: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, n
     return s / s[-1], v / med
 
 
+def sample_turning(X: np.ndarray, arm: float) -> np.ndarray:
+    """Signed turning angle (radians) of the polyline ``X`` at each sample.
+
+    At sample :math:`k` (arc length :math:`s_k`) the angle between the chords
+    :math:`X_k - X(s_k - a)` and :math:`X(s_k + a) - X_k`, with :math:`X(s)`
+    the polyline at arc length :math:`s` and the arms :math:`a` = ``arm``
+    clipped at the two ends (a sample near an end gets a shorter arm on that
+    side instead of none); 0 at the two end samples.
+    """
+    s = _length(X)
+    ell = float(s[-1])
+    out = np.zeros(X.shape[0])
+    if X.shape[0] < 3 or ell <= 0:
+        return out
+    out[1:-1] = _chord_angles(s, X, arm, np.zeros_like(s), np.full_like(s, ell))[0][1:-1]
+    return out
+
+
+def refine_on_samples(
+    points: np.ndarray, params: Sequence[float], rho: np.ndarray | None = None
+) -> np.ndarray:
+    """Move accepted points onto the sharpest turn of the samples near them.
+
+    The multiscale rule finds a corner on the filtered curve at a scale of
+    :math:`2^{-4}` to :math:`2^{-6}` of the length; the corner of the drawing
+    is where the *samples* turn.  Each accepted chord-length parameter
+    :math:`p_i` is replaced by the parameter of the sample, within
+    :data:`REFINE_REACH` of the way to the neighbouring points (the stroke's
+    ends for the first and last point), with the largest turning angle
+    :func:`sample_turning` over arms of :data:`REFINE_ARM` of the length (at
+    least :data:`REFINE_ARM_SAMPLES` median steps).  Samples turning within
+    :data:`REFINE_TIE` of that largest angle tie, and then the one where the
+    pen was slowest (``rho``, the relative speed per sample, when given) is
+    taken: the pen slows down at a corner (Sezgin et al. 2001).  Since every
+    window stays between the neighbours, the order of the points is kept.
+
+    Parameters
+    ----------
+    points : ndarray (N, 2)
+        The cleaned samples (:func:`clean_samples`), whose chord-length
+        parameters are the fitted curve's.
+    params : sequence of float
+        Accepted parameters in (0, 1), increasing.
+    rho : ndarray (N,), optional
+        Relative pen speed per sample (NaN where unknown).
+
+    Returns
+    -------
+    ndarray
+        The refined parameters, increasing, strictly inside (0, 1).
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.6 (feature points at the finest level).
+    T. M. Sezgin, T. Stahovich, R. Davis, PUI 2001 (pen speed at corners).
+    """
+    X = np.asarray(points, dtype=float)
+    p = np.asarray(params, dtype=float)
+    if p.size == 0 or X.shape[0] < 3:
+        return p.copy()
+    X = X / magnitude_scale(X)  # exact; angles and length ratios are scale-invariant
+    s = _length(X)
+    ell = float(s[-1])
+    u = s / ell
+    step = float(np.median(np.diff(s)))
+    arm = max(REFINE_ARM * ell, REFINE_ARM_SAMPLES * step)
+    turn = np.abs(sample_turning(X, arm))
+    bounds = np.r_[0.0, p, 1.0]
+    out = p.copy()
+    for i in range(p.size):
+        lo = p[i] - REFINE_REACH * (p[i] - bounds[i])
+        hi = p[i] + REFINE_REACH * (bounds[i + 2] - p[i])
+        idx = np.nonzero((u >= lo) & (u <= hi))[0]
+        idx = idx[(idx > 0) & (idx < X.shape[0] - 1)]
+        if idx.size == 0:
+            continue
+        top = float(turn[idx].max())
+        if top <= 0:
+            continue
+        best = idx[turn[idx] >= (1.0 - REFINE_TIE) * top]
+        k = int(best[np.argmax(turn[best])])
+        if rho is not None and best.size > 1:
+            r = rho[best]
+            if np.any(np.isfinite(r)):
+                k = int(best[np.nanargmin(r)])
+        out[i] = u[k]
+    return out
+
+
+def corner_curve(
+    points: np.ndarray, params: Sequence[float], filter_strength: float | None = None, level: int | None = None
+) -> BSplineCurve | None:
+    """The filtered stroke refitted piece by piece between its corners.
+
+    One fit of the whole stroke rounds every corner over about a span of the
+    fit and the filter (for a sparse stroke, whose fit level is low, a visible
+    part of the drawing).  Here the samples are cut at the corner samples
+    (``params`` are chord-length parameters of samples of ``points``, as
+    :func:`refine_on_samples` returns them), each piece is fitted on its own
+    level (:func:`stroke_level` of its samples; the fit interpolates its end
+    samples, or the one that gives spans about as long as those of the
+    one-piece fit on level ``level`` (default :func:`stroke_level` of all the
+    samples) where the piece's samples leave that well posed), tremor-filtered
+    keeping its end points
+    (:func:`sketchwb_core.smoothing.tremor_filter`, C0; ``filter_strength``
+    levels, at most the piece's fit level, or its discrepancy rule;
+    :func:`segment_stroke` passes the strength the one-piece filter took) and put on
+    its chord-length range; the pieces are joined into one curve with knots of
+    multiplicity 3 at the corners (:func:`sketchwb_core.splitting.join_segments`).
+    The result passes through every corner sample and is sharp there; its
+    parameters are the chord-length parameters of the samples, as those of the
+    one-piece fit.
+
+    Returns None when a piece has fewer than 4 distinct samples (it cannot be
+    fitted); the caller keeps the one-piece curve.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.5 (fit and tremor filter), 4.6 (splitting at
+    the feature points).
+    """
+    from .splitting import join_segments
+
+    X = np.asarray(points, dtype=float)
+    u = chord_parameters(X)
+    cuts = [int(np.argmin(np.abs(u - p))) for p in params]
+    bounds = [0] + cuts + [X.shape[0] - 1]
+    if any(b - a < 3 for a, b in zip(bounds[:-1], bounds[1:])):
+        return None
+    pieces = []
+    whole = stroke_level(X) if level is None else int(level)
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        P = X[a : b + 1]
+        # spans about as long as those of the one-piece fit, where the piece's samples allow
+        j = max(stroke_level(P), math.ceil(whole + math.log2(max(u[b] - u[a], 1e-300)) - 1e-9))
+        j = int(min(max(j, 0), max(finest_well_posed_level(P.shape[0]), 0), DEFAULT_MAX_LEVEL))
+        fit = fit_stroke(P, level=j)
+        strength = None if filter_strength is None else min(float(filter_strength), float(fit.level))
+        crv, _ = tremor_filter(fit, strength)
+        lo, hi = float(u[a]), float(u[b])
+        pieces.append(crv.reparametrized(lo, hi))
+    return join_segments(pieces)
+
+
 def stroke_level(points: np.ndarray) -> int:
     """Fit level for segmentation: about two samples a span, but no span
     shorter than the largest gap between samples (else the fit rings where
@@ -693,7 +894,67 @@ def stroke_level(points: np.ndarray) -> int:
     return int(min(max(j, 0), SEGMENT_MAX_LEVEL, DEFAULT_MAX_LEVEL, max(finest_well_posed_level(N), 0)))
 
 
-def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int, int]:
+def sample_roughness(points: np.ndarray) -> float:
+    """Length of the polyline of the samples over that of every :data:`ROUGH_STRIDE`-th sample.
+
+    About 1 for a pen whose jitter is small against its step; much more when
+    the samples are mostly noise (then the turning of single samples means
+    nothing, and :func:`end_hooks` and :func:`refine_on_samples` are not used).
+    """
+    X = np.asarray(points, dtype=float)
+    if X.shape[0] < 2 * ROUGH_STRIDE:
+        return 1.0
+    X = X / magnitude_scale(X)  # exact; the ratio is scale-invariant
+    idx = np.r_[np.arange(0, X.shape[0] - 1, ROUGH_STRIDE), X.shape[0] - 1]
+    full = float(_length(X)[-1])
+    coarse = float(_length(X[idx])[-1])
+    return full / coarse if coarse > 0 else math.inf
+
+
+def end_hooks(points: np.ndarray) -> tuple[int, int]:
+    """Pen hooks at the two ends: ``(first, last)``, the samples to keep are ``first..last``.
+
+    A hook is the short tick a pen often draws as it lands or lifts: within
+    :data:`HOOK_FRACTION` of the length from an end the samples turn by more
+    than :data:`HOOK_TURN` degrees (:func:`sample_turning`, arms of
+    :data:`HOOK_ARM` of the length, at least two median steps, cut at the
+    end).  The samples beyond the sharpest such turn are dropped; the turning
+    sample becomes the end.  A closed stroke (first sample = last), or one of
+    fewer than :data:`HOOK_MIN_SAMPLES` samples, or whose samples are mostly
+    noise (:func:`sample_roughness` above :data:`ROUGH_LIMIT`), is left as it is.
+    """
+    X = np.asarray(points, dtype=float)
+    n = X.shape[0]
+    if n < HOOK_MIN_SAMPLES or np.array_equal(X[0], X[-1]) or sample_roughness(X) > ROUGH_LIMIT:
+        return 0, n - 1
+    X = X / magnitude_scale(X)  # exact; angles and length ratios are scale-invariant
+    s = _length(X)
+    ell = float(s[-1])
+    if ell <= 0:
+        return 0, n - 1
+    arm = max(HOOK_ARM * ell, 2.0 * float(np.median(np.diff(s))))
+    turn = np.abs(sample_turning(X, arm))
+    limit = math.radians(HOOK_TURN)
+    first, last = 0, n - 1
+    near = np.nonzero((s <= HOOK_FRACTION * ell) & (np.arange(n) > 0))[0]
+    if near.size and turn[near].max() > limit:
+        first = int(near[np.argmax(turn[near])])
+    near = np.nonzero((s >= (1.0 - HOOK_FRACTION) * ell) & (np.arange(n) < n - 1))[0]
+    if near.size and turn[near].max() > limit:
+        last = int(near[np.argmax(turn[near])])
+    if last - first < 3:
+        return 0, n - 1
+    return first, last
+
+
+def clean_samples(points: Any, times: Any = None) -> tuple[np.ndarray, np.ndarray | None, int, int, int]:
+    """The samples :func:`segment_stroke` works on: ``(X, T, repeats, spikes, hook samples)``.
+
+    Consecutive repeats, single wild samples (:func:`drop_spikes`) and the
+    samples of pen hooks at the ends (:func:`end_hooks`) are dropped, with
+    their times; ``T`` is None when no usable times were given.  The fitted
+    curve's parameters are the chord-length parameters of ``X``.
+    """
     try:
         X = np.array(points, dtype=float)
     except (TypeError, ValueError) as err:
@@ -726,7 +987,11 @@ def _clean(points: Any, times: Any) -> tuple[np.ndarray, np.ndarray | None, int,
         dup += int(X.shape[0] - keep.sum())
         X = X[keep]
         T = T[keep] if T is not None else None
-    return X, T, dup, nspk
+    first, last = end_hooks(X)
+    nhook = int(X.shape[0] - (last - first + 1))
+    X = X[first : last + 1]
+    T = T[first : last + 1] if T is not None else None
+    return X, T, dup, nspk, nhook
 
 
 def segment_stroke(
@@ -747,6 +1012,16 @@ def segment_stroke(
     given (one per point), feed the multiscale speed cue; times that are not
     finite or go backwards are left out (``info["speed_cue"]`` is then False).
 
+    With the multiscale rule the accepted points are then moved onto the
+    sharpest turn of the samples near them (:func:`refine_on_samples`; not for
+    samples that are mostly noise, :func:`sample_roughness`) and the curve
+    returned is the stroke refitted between them (:func:`corner_curve`), which
+    keeps the corners the samples show; ``info["corner_fit"]`` says whether
+    that refit was possible.  Short sharp ticks at the two ends (pen hooks,
+    :func:`end_hooks`) are dropped before the fit (``info["dropped_hook_samples"]``);
+    the parameters are chord-length parameters of the samples kept
+    (:func:`clean_samples`).
+
     Ranges, checked before any work: ``level`` a whole number from 0 to the
     finest well-posed level of the cleaned samples
     (:func:`sketchwb_core.fitting.finest_well_posed_level`), ``filter_strength``
@@ -758,7 +1033,7 @@ def segment_stroke(
         real_number(threshold, "threshold", minimum=0)
     if filter_strength is not None:
         real_number(filter_strength, "filter strength", minimum=0)
-    X, T, dup, nspk = _clean(points, times)
+    X, T, dup, nspk, nhook = clean_samples(points, times)
     if X.shape[0] < 4:
         raise CurveError(f"a stroke needs at least 4 distinct points, got {X.shape[0]}")
     j = stroke_level(X) if level is None else level
@@ -769,8 +1044,19 @@ def segment_stroke(
         "points": int(X.shape[0]),
         "dropped_duplicates": dup,
         "dropped_spikes": nspk,
+        "dropped_hook_samples": nhook,
         "fit_level": int(fit.level),
         "filter_level": float(L),
         "speed_cue": speed is not None,
     }
-    return segment(curve, method, threshold, speed=speed, info=info)
+    seg = segment(curve, method, threshold, speed=speed, info=info)
+    if seg.method == "multiscale" and seg.params.size:
+        rho = None if speed is None else speed[1]
+        rough = sample_roughness(X) > ROUGH_LIMIT
+        new = seg.params if rough else refine_on_samples(X, seg.params, rho)
+        sharp = corner_curve(X, new, fit.level - L if filter_strength is None else filter_strength, fit.level)
+        if sharp is not None:
+            curve = sharp
+        seg = replace(seg, curve=curve, params=new, points=curve(new),
+                      info={**seg.info, "corner_fit": sharp is not None})
+    return seg

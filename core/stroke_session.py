@@ -10,7 +10,9 @@ level.  This module is that state, without any GUI, so that it can be tested:
 
 * :class:`StrokeModel` - one recorded stroke, analysed once: samples (with
   times and pressure when given), closing of nearly closed strokes
-  (:func:`close_points`), :func:`sketchwb_core.segmentation.segment_stroke` (fit,
+  (:func:`close_points`, after the pen hooks at the ends,
+  :func:`sketchwb_core.segmentation.end_hooks`, are left out when the stroke
+  then closes), :func:`sketchwb_core.segmentation.segment_stroke` (fit,
   tremor filter, segmentation), the exact split (:func:`sketchwb_core.splitting.split_curve`)
   and, per segment, the refit and its multiresolution decomposition (cached),
   so that a slider step costs a constrained solve of a few poles.
@@ -32,13 +34,26 @@ and taken at the real level :math:`L = j + t`:
     f^{j+t} = (1 - t)\\,P^{j+1} c^j + t\\, c^{j+1},
 
 where :math:`c^j` are the L2-nearest level-:math:`j` poles whose end point
-(C0) and end derivative (C1) equal those of the *unsmoothed* neighbours at the
-joins (the split curve's own values, :math:`h^d S^{(d)}` on the segment's
-range scaled to [0, 1]).  Hence every join point is kept exactly, and where
-both segments beside a join are C1 their tangent vectors there are both the
-split curve's, so the join is tangent-continuous whatever levels are chosen.
-A join with a C0 segment on either side is only C0: that is how a corner
-becomes sharp.
+(C0) and end derivative (C1) are fixed (:func:`stroke_join_conditions`): the
+end points are those of the *unsmoothed* neighbours at the joins (the split
+curve's own values), so every join point is kept exactly; for C1 at an
+interior join both segments take the same derivative, the mean of the split
+curve's two one-sided derivatives there (:math:`h^d S^{(d)}` on the segment's
+range scaled to [0, 1]; on a curve that is C1 at the join, its derivative), so
+the join is tangent-continuous whatever levels are chosen, and a corner of the
+stroke (the curve of :func:`sketchwb_core.segmentation.segment_stroke` is
+sharp at its corners) is rounded only when both sides ask for C1.  A join with
+a C0 segment on either side is only C0: that is how a corner stays sharp.
+
+End tangents of a stroke (C1 at the first or last segment's outer end): the
+derivative of the filtered fit at its last sample follows the last wiggle of
+the pen, and a coarse level forced onto it loops or hooks.  The end takes
+instead a robust derivative, :func:`end_tangent`: the direction of the line
+fitted to the last :data:`END_TANGENT_FRACTION` of the stroke's length, at the
+curve's mean speed there.  (Curves that are not pen strokes, such as CAD edges
+smoothed by :func:`sketchwb_core.smoothing.smooth` or
+:func:`sketchwb_core.splitting.smooth_segment`, keep their exact end
+derivatives.)
 
 Whole-stroke level (interpretation): the thesis's slider moves "the
 resolution of the curve"; here it sets every segment of the stroke to the same
@@ -62,7 +77,7 @@ from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, row_norms, uniform_knots
 from .checks import real_number
 from .multires import Multiresolution, constrain_ends
-from .segmentation import Segmentation, segment_stroke
+from .segmentation import Segmentation, end_hooks, segment_stroke
 from .splitting import join_conditions, split_curve
 
 __all__ = [
@@ -78,6 +93,9 @@ __all__ = [
     "DEFAULT_LEVEL_DROP",
     "SNAP_REL_TOL",
     "ENDS",
+    "END_TANGENT_FRACTION",
+    "end_tangent",
+    "stroke_join_conditions",
 ]
 
 #: Coarser / finer move a level by this much (thesis: the tablet's left/right keys).
@@ -96,6 +114,103 @@ SNAP_REL_TOL = CLOSE_REL_TOL
 #: Snapping moves the poles of this fraction of the curve next to the snapped end, linearly less.
 SNAP_RAMP = 0.15
 ENDS = ("start", "end")
+#: A C1 end of a stroke takes the direction of the line fitted to this fraction of the
+#: stroke's length at that end (at most half of the end segment).
+END_TANGENT_FRACTION = 0.05
+#: Samples per span of the curve for the end line fit (at least END_TANGENT_MIN_SAMPLES).
+END_TANGENT_SAMPLES = 8
+END_TANGENT_MIN_SAMPLES = 16
+
+
+def end_tangent(curve: BSplineCurve, end: str, length: float) -> np.ndarray:
+    """A robust end derivative of ``curve``: the direction of its last ``length`` of arc length.
+
+    The curve is sampled densely over the part of arc length ``length`` at
+    ``end`` (at most half the curve); the direction is that of the total
+    least-squares line through the samples (the leading singular vector of the
+    centred samples), oriented along the curve towards ``end`` (``"end"``) or
+    away from it (``"start"``); its magnitude is the mean speed over that part
+    (its arc length over its parameter range), so that the vector has the size
+    of the curve's own derivative.  Unlike the derivative at the end point, it
+    does not follow the last wiggle of a noisy fit.
+
+    Returns
+    -------
+    ndarray (d,)
+        The derivative vector with respect to the curve's own parameter.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.7 (end constraints of the levels).
+    """
+    if end not in ENDS:
+        raise CurveError(f"end must be one of {ENDS}, got {end!r}")
+    a, b = curve.domain
+    n = max(END_TANGENT_MIN_SAMPLES, END_TANGENT_SAMPLES * curve.n_poles) * 4
+    u = np.linspace(a, b, n)
+    X = curve(u)
+    s = np.r_[0.0, np.cumsum(row_norms(np.diff(X, axis=0)))]
+    ell = float(s[-1])
+    if ell <= 0:
+        return curve(b if end == "end" else a, 1)
+    want = min(float(length), 0.5 * ell)
+    if end == "end":
+        lo = float(np.interp(ell - want, s, u))
+        t = np.linspace(lo, b, END_TANGENT_MIN_SAMPLES * 4)
+    else:
+        hi = float(np.interp(want, s, u))
+        t = np.linspace(a, hi, END_TANGENT_MIN_SAMPLES * 4)
+    Y = curve(t)
+    arc = float(np.sum(row_norms(np.diff(Y, axis=0))))
+    span = float(t[-1] - t[0])
+    if arc <= 0 or span <= 0:
+        return curve(b if end == "end" else a, 1)
+    _, _, vt = np.linalg.svd(Y - Y.mean(axis=0), full_matrices=False)
+    d = vt[0]
+    if float(np.dot(d, Y[-1] - Y[0])) < 0:
+        d = -d
+    return d * (arc / span)
+
+
+def stroke_join_conditions(
+    segs: Sequence[BSplineCurve], i: int, r: int, stroke_length: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """End conditions of segment ``i`` of a pen stroke (see the module doc).
+
+    As :func:`sketchwb_core.splitting.join_conditions` (the join points from
+    the neighbours, scaled as :func:`sketchwb_core.multires.constrain_ends`
+    takes them), except for C1 (``r = 1``):
+
+    * at an interior join, both segments take the mean of the two one-sided
+      derivatives there: the same vector, so the join is tangent, and on a
+      curve that is C1 there (no corner) exactly its derivative;
+    * at the two ends of the stroke, the derivative is :func:`end_tangent` over
+      :data:`END_TANGENT_FRACTION` of ``stroke_length`` (also when the ends of
+      a closed stroke meet: each end keeps its own direction).
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.7 and ch. 5 (C0/C1 joins of local simplification).
+    """
+    left, right = join_conditions(segs, i, r)
+    if r < 1:
+        return left, right
+    seg = segs[i]
+    a, b = seg.domain
+    h = b - a
+    left, right = np.array(left), np.array(right)
+    tail = END_TANGENT_FRACTION * float(stroke_length)
+    if i > 0:
+        nb = segs[i - 1]
+        left[1] = h * 0.5 * (nb(nb.domain[1], 1) + seg(a, 1))
+    else:
+        left[1] = h * end_tangent(seg, "start", tail)
+    if i + 1 < len(segs):
+        nb = segs[i + 1]
+        right[1] = h * 0.5 * (seg(b, 1) + nb(nb.domain[0], 1))
+    else:
+        right[1] = h * end_tangent(seg, "end", tail)
+    return left, right
 
 
 def close_points(points: Any, rel_tol: float = CLOSE_REL_TOL, ramp: float = CLOSE_RAMP) -> tuple[np.ndarray, bool]:
@@ -194,16 +309,39 @@ class StrokeModel:
         for name, arr in (("times", self.times), ("pressure", self.pressure)):
             if arr is not None and arr.shape[0] != X.shape[0]:
                 raise CurveError(f"{name} must have one value per point ({X.shape[0]}), got {arr.shape[0]}")
-        self.points, self.closed = close_points(X, close_tol) if close_tol > 0 else (X, False)
-        self.segmentation: Segmentation = segment_stroke(self.points, self.times, **segment_options)
+        self.points, self.closed = X, False
+        times = self.times
+        if close_tol > 0:
+            # a closed shape is closed without the pen hooks at its ends (they would put a
+            # tick at the seam, or keep it from closing); else as drawn
+            first, last = end_hooks(X)
+            if (first, last) != (0, X.shape[0] - 1):
+                Y, closed = close_points(X[first : last + 1], close_tol)
+                if closed:
+                    self.points, self.closed = Y, True
+                    times = None if times is None else times[first : last + 1]
+            if not self.closed:
+                self.points, self.closed = close_points(X, close_tol)
+        self.segmentation: Segmentation = segment_stroke(self.points, times, **segment_options)
         self.curve: BSplineCurve = self.segmentation.curve
         self.proposed: tuple[float, ...] = tuple(float(p) for p in self.segmentation.params)
         self._pieces: dict[tuple[float, ...], list[_Piece]] = {}
         self._smoothed: dict[tuple, BSplineCurve] = {}
+        self._conds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         #: ``{"start"|"end": (other StrokeModel, "start"|"end")}``: ends snapped onto earlier strokes.
         self.links: dict[str, tuple["StrokeModel", str]] = {}
         #: Length of the recorded polyline.
         self.length = float(np.sum(row_norms(np.diff(X, axis=0))))
+
+    @property
+    def curve_length(self) -> float:
+        """Arc length of the analysed curve (dense polyline estimate)."""
+        if getattr(self, "_curve_length_of", None) is not self.curve:
+            a, b = self.curve.domain
+            X = self.curve(np.linspace(a, b, 4 * max(self.curve.n_poles, 64) + 1))
+            self._curve_length = float(np.sum(row_norms(np.diff(X, axis=0))))
+            self._curve_length_of = self.curve
+        return self._curve_length
 
     def end_point(self, end: str) -> np.ndarray:
         """The stroke's first (``"start"``) or last (``"end"``) point: its curve's end pole,
@@ -232,6 +370,7 @@ class StrokeModel:
         self.curve = self.curve.with_poles(P)
         self._pieces.clear()
         self._smoothed.clear()
+        self._conds.clear()
 
     # ------------------------------------------------------------ split
     def pieces(self, params: Sequence[float]) -> list[_Piece]:
@@ -266,7 +405,7 @@ class StrokeModel:
         L = real_number(level, f"the level of segment {i + 1}", 0, piece.finest)
         r = CONTINUITIES.index(continuity)
         segs = [p.segment for p in pieces]
-        left, right = join_conditions(segs, i, r)  # from the unsmoothed neighbours
+        left, right = self._conditions(params, i, r)
         j = math.floor(L)
         t = L - j
         cj = piece.level_poles(j, r, left, right)
@@ -282,6 +421,17 @@ class StrokeModel:
             self._smoothed.clear()
         self._smoothed[key] = out
         return out
+
+    def _conditions(self, params: Sequence[float], i: int, r: int) -> tuple[np.ndarray, np.ndarray]:
+        key = (tuple(params), int(i), int(r))
+        hit = self._conds.get(key)
+        if hit is None:
+            segs = [p.segment for p in self.pieces(params)]
+            hit = stroke_join_conditions(segs, i, r, self.curve_length)
+            if len(self._conds) > 4096:
+                self._conds.clear()
+            self._conds[key] = hit
+        return hit
 
     def curves(self, state: StrokeState) -> list[BSplineCurve]:
         """The stroke's segments as the state has them."""

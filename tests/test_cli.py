@@ -138,8 +138,8 @@ def test_every_command_is_registered_and_help_loads_nothing_heavy():
     )
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     names, count, heavy = r.stdout.splitlines()
-    assert names == "batch demo fit optimal-knots remove-knots segment smooth"
-    assert count == "7 True"
+    assert names == "batch demo fit optimal-knots remove-knots report segment sketch smooth"
+    assert count == "9 True"
     assert heavy == "[]"
     r = subprocess.run([sys.executable, "-m", "freecad_sketchwb.cli", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("usage: sketchwb")

@@ -25,13 +25,13 @@ from typing import Any, Sequence
 from sketchwb_core.atomic_write import error_reason
 from sketchwb_core.bspline import CurveError
 
-from . import batch, demo, fit, optimal_knots, remove_knots, segment, smooth
+from . import batch, demo, fit, optimal_knots, remove_knots, report, segment, sketch, smooth
 from .common import PROG, OutputRefused, print_error
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: The sub-command modules, in the order of ``sketchwb --help``.
-COMMANDS = (demo, fit, smooth, segment, optimal_knots, remove_knots, batch)
+COMMANDS = (demo, fit, smooth, segment, sketch, optimal_knots, remove_knots, report, batch)
 
 
 def build_parser() -> argparse.ArgumentParser:

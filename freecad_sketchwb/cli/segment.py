@@ -39,14 +39,12 @@ its strength graph.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from pathlib import Path
 from typing import Any
 
 from sketchwb_core.bspline import CurveError
 
-from .common import PROG, number_arg, print_error, report
+from .common import number_arg, report
 from .common import plot_file, save_figure
 
 __all__ = ["register", "stroke_id"]
@@ -87,79 +85,16 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _run_jsonl(args: argparse.Namespace) -> int:
-    from sketchwb_core.points_io import read_stroke_lines
-
-    total = 0
-    failed: list[int] = []
-    for entry in read_stroke_lines(args.jsonl):
-        total += 1
-        out = _segment_line(entry, args.method, args.threshold)
-        if "error" in out:
-            failed.append(entry.line)
-        print(json.dumps(out))
-    if total == 0:
-        raise CurveError(f"{args.jsonl}: no strokes in the file")
-    summary = f"{total} {_plural(total, 'stroke')}, {len(failed)} {_plural(len(failed), 'error')}"
-    if failed:
-        print_error(f"{summary} (file {_plural(len(failed), 'line')} {_line_list(failed)})")
-        return 2
-    print(f"{PROG} segment: {summary}", file=sys.stderr)
-    return 0
-
-
-def _segment_line(entry: Any, method: str, threshold: float | None) -> dict:
-    """The output object of one :class:`~sketchwb_core.points_io.StrokeLine`: its line, id, and result or error."""
     from sketchwb_core.segmentation import segment_stroke
 
-    out: dict = {"line": entry.line}
-    ident = stroke_id(entry.meta)
-    if ident is not None:
-        out["id"] = ident
-    problem = entry.problem
-    if problem is None and entry.stroke.xy.shape[1] != 2:
-        problem = f"segmentation takes plane points [x, y] or [x, y, t]; got {entry.stroke.xy.shape[1]} coordinates"
-    if problem is None:
-        try:
-            out.update(segment_stroke(entry.stroke.xy, entry.stroke.t, method, threshold).to_dict())
-        except CurveError as err:
-            problem = str(err)
-    if problem is not None:
-        out["error"] = problem
-    return out
+    from .stroke_lines import run_stroke_lines
 
+    def one(stroke) -> dict:
+        if stroke.xy.shape[1] != 2:
+            raise CurveError(f"segmentation takes plane points [x, y] or [x, y, t]; got {stroke.xy.shape[1]} coordinates")
+        return segment_stroke(stroke.xy, stroke.t, args.method, args.threshold).to_dict()
 
-def _plural(n: int, word: str) -> str:
-    return word if n == 1 else word + "s"
-
-
-def _line_list(numbers: list[int], shown: int = 10) -> str:
-    text = ", ".join(str(n) for n in numbers[:shown])
-    return text + (f" and {len(numbers) - shown} more" if len(numbers) > shown else "")
-
-
-#: The keys of the $1 gesture logs that name a stroke when it has no ``"id"``.
-ID_KEYS = ("subject", "speed", "class", "rep")
-
-
-def stroke_id(meta: dict) -> str | int | None:
-    """A stroke's id: its ``"id"`` (a string or a whole number; other values as their JSON text),
-    else its ``subject/speed/class/rep`` values joined by ``/``, else None.
-
-    Examples
-    --------
-    >>> stroke_id({"subject": "s02", "speed": "fast", "class": "v", "rep": 3})
-    's02/fast/v/3'
-    """
-    if "id" in meta:
-        v = meta["id"]
-        return v if isinstance(v, str) or (isinstance(v, int) and not isinstance(v, bool)) else _short(v)
-    parts = [v if isinstance(v, str) else _short(v) for v in (meta[k] for k in ID_KEYS if k in meta)]
-    return "/".join(parts) if parts else None
-
-
-def _short(value: Any, limit: int = 40) -> str:
-    text = json.dumps(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+    return run_stroke_lines(args.jsonl, one, "segment")
 
 
 def plot_segmentation(seg, path: Path) -> None:

@@ -59,6 +59,8 @@ __all__ = [
     "attach_to_face",
     "transform_strokes",
     "global_face",
+    "new_sketch",
+    "plane_map",
 ]
 
 
@@ -158,19 +160,25 @@ def _check_joins(joins: Sequence[tuple], n: int) -> list[tuple]:
     return out
 
 
-def transform_strokes(strokes: Sequence[Any], placement) -> list[StrokeCurves]:
-    """The strokes mapped by ``placement`` (must keep the plane z = 0: a rigid map of the plane)."""
-    items = _as_strokes(strokes)
+def plane_map(placement) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, o)`` of the plane map ``x -> A x + o`` that ``placement`` makes of the plane z = 0
+    (refused where it does not keep that plane: a rigid map of the plane)."""
     V = App.Vector
     o = np.array(list(placement.multVec(V(0, 0, 0))))
     ex = np.array(list(placement.multVec(V(1, 0, 0)))) - o
     ey = np.array(list(placement.multVec(V(0, 1, 0)))) - o
     if max(abs(o[2]), abs(ex[2]), abs(ey[2])) > 1e-9 * max(1.0, float(np.linalg.norm(o))):
         raise CurveError("the strokes' plane is not the sketch's plane (the face moved or is not planar)")
-    A = np.c_[ex[:2], ey[:2]]
+    return np.c_[ex[:2], ey[:2]], o[:2]
+
+
+def transform_strokes(strokes: Sequence[Any], placement) -> list[StrokeCurves]:
+    """The strokes mapped by ``placement`` (must keep the plane z = 0: a rigid map of the plane)."""
+    items = _as_strokes(strokes)
+    A, o = plane_map(placement)
     out = []
     for sc in items:
-        curves = [BSplineCurve(c.degree, np.array(c.knots), np.array(c.poles) @ A.T + o[:2],
+        curves = [BSplineCurve(c.degree, np.array(c.knots), np.array(c.poles) @ A.T + o,
                                None if c.weights is None else np.array(c.weights)) for c in sc.curves]
         out.append(StrokeCurves(curves, list(sc.tangent), sc.closed))
     return out
@@ -197,6 +205,26 @@ def attach_to_face(sketch, obj, sub: str) -> None:
         sketch.recompute()
 
 
+def new_sketch(doc, placement, name: str = "SketchStroke", sketch=None, body=None, support=None):
+    """``(sketch, rel)``: a new sketch at ``placement`` (in ``body``, attached to ``support``) or the
+    given ``sketch``, and the placement taking stroke coordinates into the sketch's own
+    (``None`` where they are the same: a given sketch, or one placed at ``placement``)."""
+    if sketch is not None:
+        return sketch, None
+    if body is not None:
+        sketch = body.newObject("Sketcher::SketchObject", name)
+    else:
+        sketch = doc.addObject("Sketcher::SketchObject", name)
+    container = sketch.getParentGeoFeatureGroup() if hasattr(sketch, "getParentGeoFeatureGroup") else body
+    outer = container.getGlobalPlacement() if container is not None else App.Placement()
+    if support is not None:
+        attach_to_face(sketch, *support)
+        frame = outer.multiply(sketch.Placement)
+        return sketch, frame.inverse().multiply(placement)
+    sketch.Placement = outer.inverse().multiply(placement)
+    return sketch, None
+
+
 def make_sketch(doc, placement, strokes: Sequence[Any], name: str = "SketchStroke", sketch=None,
                 joins: Sequence[tuple] = (), body=None, support=None):
     """A new sketch at ``placement`` (or the given ``sketch``) holding the strokes; recomputed.
@@ -208,19 +236,9 @@ def make_sketch(doc, placement, strokes: Sequence[Any], name: str = "SketchStrok
     """
     items = _as_strokes(strokes)  # refuse bad input before creating anything
     _check_joins(joins, len(items))
-    if sketch is None:
-        if body is not None:
-            sketch = body.newObject("Sketcher::SketchObject", name)
-        else:
-            sketch = doc.addObject("Sketcher::SketchObject", name)
-        container = sketch.getParentGeoFeatureGroup() if hasattr(sketch, "getParentGeoFeatureGroup") else body
-        outer = container.getGlobalPlacement() if container is not None else App.Placement()
-        if support is not None:
-            attach_to_face(sketch, *support)
-            frame = outer.multiply(sketch.Placement)
-            items = transform_strokes(items, frame.inverse().multiply(placement))
-        else:
-            sketch.Placement = outer.inverse().multiply(placement)
+    sketch, rel = new_sketch(doc, placement, name, sketch=sketch, body=body, support=support)
+    if rel is not None:
+        items = transform_strokes(items, rel)
     add_to_sketch(sketch, items, joins)
     sketch.solve()
     doc.recompute()

@@ -16,6 +16,7 @@ Modules
 common                test curves, oracles (OCC's evaluation, ``distToShape``), a document per test
 test_features         the Part bridge, the sources, Fit, Smooth and Info, the addon face
 test_sketch           Sketcher output, Part Design, curvature combs of edges
+test_sketch_primitives  recognised strokes in Sketcher: lines, arcs, circles, constraints, Pad
 test_workbench        Segment, Smooth segment, Remove knots, Info on results, the knot-removal cache
 test_saved_documents  documents saved by earlier versions (``tests/freecad/data``) open and recompute
 
@@ -44,6 +45,7 @@ from .test_sketch import (  # noqa: E402
     TestPartDesign,
     TestSketcherOutput,
 )
+from .test_sketch_primitives import TestPrimitiveSketch  # noqa: E402
 from .test_workbench import (  # noqa: E402
     TestGuiCommands,
     TestGuiPackageDoc,
@@ -71,6 +73,7 @@ __all__ = [
     "TestNewFeatureViewProvider",
     "TestPartBridge",
     "TestPartDesign",
+    "TestPrimitiveSketch",
     "TestRemovalCache",
     "TestRemoveKnotsFeature",
     "TestSavedBeforeViewProviderChange",

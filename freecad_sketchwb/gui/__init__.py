@@ -19,7 +19,8 @@ segment_panel         the Segment task panel (proposed points, accept/remove/add
 smooth_segment_panel  the Smooth segment task panel (level slider for one segment, C0/C1 joins)
 remove_knots_panel    the Remove knots task panel (count or tolerance, method, readout in a worker)
 sketch_panel          the Sketch stroke task panel (draw strokes, levels per segment, commit)
-stroke_recorder       pen strokes in the 3D view (Coin event callbacks, projection onto a plane)
+recognise_controls    the Sketch stroke panel's lines-and-arcs output: inference tolerances, the constraint list, its worker
+stroke_recorder       pen strokes in the 3D view (a Qt event filter on the viewport: every mouse and tablet sample; live line on a timer)
 comb_panel            the Curvature comb task panel (scale and density sliders, curvature plot)
 curvature_comb        the curvature comb overlay in the 3D view
 curvature_plot        curvature against arc length (matplotlib, PNG bytes)

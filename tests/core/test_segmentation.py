@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from sketchwb_core.bspline import BSplineCurve, CurveError, uniform_knots
-from sketchwb_core.fitting import fit_stroke
+from sketchwb_core.fitting import chord_parameters, fit_stroke
+from sketchwb_core.smoothing import tremor_filter
 from sketchwb_core.multires import Multiresolution
 from sketchwb_core.segmentation import (
     CORNER_TURN,
@@ -29,6 +30,7 @@ from sketchwb_core.segmentation import (
     Segmentation,
     _turning_excess,
     baseline_level,
+    corner_curve,
     curvature_sign_changes,
     drop_spikes,
     plane_coordinates,
@@ -437,3 +439,100 @@ def test_plane_coordinates_is_a_rigid_map_and_refuses_space_curves():
     bent = BSplineCurve(3, uniform_knots(4), P3 + np.r_[0, 0, 1e-3, 0, 0, 0, 0][:, None] * Q[:, 2])
     with pytest.raises(CurveError, match="plane curves; this curve leaves its best plane"):
         plane_coordinates(bent)
+
+
+# ------------------------------------------------- corners in place, pen hooks
+def polyline_samples(vertices, step):
+    """Samples every ``step`` of arc length along the polyline through ``vertices``,
+    every vertex a sample; returns the samples and the vertices' sample indices."""
+    V = np.asarray(vertices, float)
+    out, at = [V[:1]], [0]
+    for a, b in zip(V[:-1], V[1:]):
+        k = max(1, int(round(np.linalg.norm(b - a) / step)))
+        t = np.linspace(0, 1, k + 1)[1:, None]
+        out.append(a + t * (b - a))
+        at.append(at[-1] + k)
+    return np.vstack(out), at
+
+
+@pytest.mark.parametrize("step", [2.0, 6.0])  # dense and sparse (fast) pen
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("turn", [90.0, 120.0, 150.0])
+def test_refined_corner_is_at_the_known_vertex(step, seed, turn):
+    """A noisy two-line stroke with an exactly known vertex: the proposed point lies
+    within one sample step plus four noise widths of the vertex, on the returned
+    curve, nearer than the one-piece filtered fit ever comes."""
+    rng = np.random.default_rng(seed)
+    sigma = 0.15 * step
+    a = math.radians(turn)
+    V = np.array([[0.0, 0.0], [200.0, 0.0], [200.0 + 160 * math.cos(a), 160 * math.sin(a)]])
+    X, at = polyline_samples(V, step)
+    X = X + rng.normal(0, sigma, X.shape)
+    seg = segment_stroke(X)
+    assert seg.params.size == 1
+    bound = step + 4 * sigma
+    assert np.linalg.norm(seg.points[0] - V[1]) <= bound
+    assert np.allclose(seg.curve(seg.params), seg.points)
+    # the curve goes through a sample there: the corner is not rounded off
+    assert np.min(np.linalg.norm(X - seg.points[0], axis=1)) < 1e-9 * 200
+    # one fit of the whole stroke rounds the corner off: it passes farther from the vertex
+    fit = fit_stroke(X, level=seg.info["fit_level"])
+    one_piece, _ = tremor_filter(fit)
+    s = np.linspace(0, 1, 4001)
+    assert np.min(np.linalg.norm(one_piece(s) - V[1], axis=1)) > np.linalg.norm(seg.points[0] - V[1])
+
+
+def test_corner_near_an_end_is_found():
+    """A corner at 6 % of the length from the end is found, at its place."""
+    rng = np.random.default_rng(5)
+    V = np.array([[0.0, 0.0], [300.0, 0.0], [300.0, 19.0]])
+    X, at = polyline_samples(V, 2.0)
+    X = X + rng.normal(0, 0.2, X.shape)
+    ell = 319.0
+    assert END_FRACTION * ell < ell - 300.0 < 0.08 * ell
+    seg = segment_stroke(X)
+    assert seg.params.size == 1
+    assert np.linalg.norm(seg.points[0] - V[1]) < 2.0 + 4 * 0.2
+
+
+def test_pen_hooks_at_the_ends_are_dropped():
+    """A straight stroke with a sharp tick of 3 samples at each end: the ticks go,
+    the curve runs between the turning samples, no point is proposed."""
+    line_pts = np.c_[np.linspace(0, 300, 151), np.zeros(151)]
+    tick_end = np.array([[299.0, -2.0], [298.0, -4.0], [297.0, -6.0]])
+    X = np.r_[np.array([[3.0, 6.0], [2.0, 4.0], [1.0, 2.0]]), line_pts, tick_end]
+    seg = segment_stroke(X)
+    assert seg.info["dropped_hook_samples"] == 6
+    assert seg.params.size == 0
+    np.testing.assert_allclose(seg.curve(seg.curve.domain[0]), [0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(seg.curve(seg.curve.domain[1]), [300.0, 0.0], atol=1e-9)
+    # without the ticks nothing is dropped
+    assert segment_stroke(line_pts).info["dropped_hook_samples"] == 0
+
+
+def test_corner_curve_through_the_corner_samples_and_close_to_the_samples():
+    rng = np.random.default_rng(7)
+    V = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 80.0], [20.0, 90.0]])
+    X, at = polyline_samples(V, 1.5)
+    X = X + rng.normal(0, 0.2, X.shape)
+    u = chord_parameters(X)
+    c = corner_curve(X, [u[at[1]], u[at[2]]])
+    np.testing.assert_allclose(c(np.array([u[at[1]], u[at[2]]])), X[[at[1], at[2]]], atol=1e-9)
+    np.testing.assert_allclose(c(np.array([0.0, 1.0])), X[[0, -1]], atol=1e-9)
+    # within a few noise widths of every sample (a line fit leaves about the noise)
+    assert np.max(np.linalg.norm(c(u) - X, axis=1)) < 6 * 0.2
+    # a piece of fewer than 4 samples cannot be fitted: no curve
+    assert corner_curve(X, [u[2]]) is None
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_refinement_and_hook_removal_at_any_magnitude(scale):
+    """The refined point and the removed hook do not depend on the units (exact scaling)."""
+    rng = np.random.default_rng(1)
+    X, _ = polyline_samples([[0.0, 0.0], [200.0, 0.0], [200.0, 150.0]], 2.0)
+    X = np.r_[np.array([[3.0, 6.0], [2.0, 4.0], [1.0, 2.0]]), X + rng.normal(0, 0.3, X.shape)]
+    a = segment_stroke(X)
+    b = segment_stroke(X * scale)
+    assert a.info["dropped_hook_samples"] == b.info["dropped_hook_samples"] == 3
+    np.testing.assert_allclose(a.params, b.params, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.points / scale, a.points, rtol=1e-12, atol=1e-9)

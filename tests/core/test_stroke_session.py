@@ -43,19 +43,43 @@ def test_corner_is_proposed_and_split(corner_model):
     assert np.linalg.norm(P[0] - [100, 0]) < 5
 
 
-@pytest.mark.parametrize("cont", ["C0", "C1"])
 @pytest.mark.parametrize("level", [0.0, 1.5, 2.75])
-def test_cached_smoothing_matches_core_smooth_segment(corner_model, cont, level):
+def test_cached_smoothing_matches_core_smooth_segment(corner_model, level):
+    """C0: the cached smoothing is the core's smooth_segment of the same split."""
     m = corner_model
     params = m.proposed
     segs = split_curve(m.curve, list(params))
     for i in range(len(segs)):
         L = min(level, m.finest_levels(params)[i])
-        want = smooth_segment(segs, i, L, cont).segments[i]
-        got = m.smoothed_segment(params, i, L, cont)
+        want = smooth_segment(segs, i, L, "C0").segments[i]
+        got = m.smoothed_segment(params, i, L, "C0")
         assert got.n_poles == want.n_poles
         np.testing.assert_allclose(got.poles, want.poles, rtol=0, atol=1e-9)
         np.testing.assert_allclose(got.knots, want.knots, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("level", [1.0, 1.5, 2.75])
+def test_c1_conditions_of_a_stroke(corner_model, level):
+    """C1: the joins take the mean of the one-sided derivatives, the stroke ends a
+    direction along the stroke's known sides (the L is horizontal, then vertical)."""
+    m = corner_model
+    params = m.proposed
+    segs = split_curve(m.curve, list(params))
+    fin = m.finest_levels(params)
+    got = [m.smoothed_segment(params, i, min(level, fin[i]), "C1") for i in range(len(segs))]
+    u = params[0]
+    mean = 0.5 * (segs[0](u, 1) + segs[1](u, 1))
+    np.testing.assert_allclose(got[0](u, 1), mean, rtol=1e-9, atol=1e-9 * np.linalg.norm(mean))
+    np.testing.assert_allclose(got[1](u, 1), mean, rtol=1e-9, atol=1e-9 * np.linalg.norm(mean))
+    d0 = got[0](got[0].domain[0], 1)
+    d1 = got[-1](got[-1].domain[1], 1)
+    # noise 0.3 on sides of 100 and 80: the end directions of a line fit over 5 %
+    # of the length (about 9 units, 12 samples) are within a few degrees
+    assert abs(math.degrees(math.atan2(d0[1], d0[0]))) < 5
+    assert abs(math.degrees(math.atan2(d1[1], d1[0])) - 90) < 5
+    # the end point is kept exactly
+    assert np.array_equal(got[0].poles[0], segs[0].poles[0])
+    assert np.array_equal(got[-1].poles[-1], segs[-1].poles[-1])
 
 
 def test_joins_kept_exactly_and_tangent_where_both_sides_c1(corner_model):
