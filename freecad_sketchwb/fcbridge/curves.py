@@ -326,7 +326,9 @@ def chain_edges(edges: Sequence["Part.Edge"], gap_tol: float | None = None) -> l
 
     Edges may come in any order and direction.  Raises a CurveError when they
     do not form a single open or closed chain (a branch, or a gap larger than
-    ``gap_tol``, default :data:`GAP_REL_TOL` of the total length).
+    ``gap_tol``, default :data:`GAP_REL_TOL` of the total length).  End points
+    are matched through a k-d tree, so a polyline of many segments chains in
+    about linear time.
     """
     edges = list(edges)
     if not edges:
@@ -335,36 +337,28 @@ def chain_edges(edges: Sequence["Part.Edge"], gap_tol: float | None = None) -> l
         return [(edges[0], False)]
     total = sum(float(e.Length) for e in edges)
     tol = max(ABS_TOL, GAP_REL_TOL * total) if gap_tol is None else float(gap_tol)
-    ends = [_ends(e) for e in edges]
+    from scipy.spatial import cKDTree
 
-    def meets(p: np.ndarray, q: np.ndarray) -> bool:
-        return float(np.linalg.norm(p - q)) <= tol
+    ends = [_ends(e) for e in edges]
+    pts = np.array([p for s, e in ends for p in (s, e)], dtype=float)  # row 2 j + side
+    tree = cKDTree(pts)
+    # (edge, side) of every end point within tol of each end point, in edge order (start first)
+    near = [sorted(divmod(int(r), 2) for r in rows) for rows in tree.query_ball_point(pts, tol, p=2.0)]
 
     # a chain start: an edge end touched by no other edge (else: closed, take edge 0)
     start = None
-    for i, (s, e) in enumerate(ends):
-        for k, pt in ((0, s), (1, e)):
-            if not any(meets(pt, x) for j, (s2, e2) in enumerate(ends) if j != i for x in (s2, e2)):
-                start = (i, k == 1)
-                break
-        if start is not None:
+    for row, hits in enumerate(near):
+        i = row // 2
+        if not any(j != i for j, _side in hits):
+            start = (i, row % 2 == 1)
             break
     if start is None:
         start = (0, False)
     order = [start]
     used = {start[0]}
-    cur = ends[start[0]][0 if start[1] else 1]
+    cur_row = 2 * start[0] + (0 if start[1] else 1)
     while len(used) < len(edges):
-        nxt = None
-        for j, (s, e) in enumerate(ends):
-            if j in used:
-                continue
-            if meets(cur, s):
-                nxt = (j, False)
-                break
-            if meets(cur, e):
-                nxt = (j, True)
-                break
+        nxt = next(((j, side == 1) for j, side in near[cur_row] if j not in used), None)
         if nxt is None:
             raise CurveError(
                 f"the {len(edges)} edges do not form one chain: after {len(order)} connected edges "
@@ -372,7 +366,7 @@ def chain_edges(edges: Sequence["Part.Edge"], gap_tol: float | None = None) -> l
             )
         order.append(nxt)
         used.add(nxt[0])
-        cur = ends[nxt[0]][0 if nxt[1] else 1]
+        cur_row = 2 * nxt[0] + (0 if nxt[1] else 1)
     return [(edges[i], flip) for i, flip in order]
 
 

@@ -138,6 +138,27 @@ class TestPartBridge(unittest.TestCase):
         with self.assertRaisesRegex(CurveError, "cannot convert the OffsetCurve edge"):
             pb.convert_edge(self._offset_edge(), tolerance=1e-15)
 
+    def test_chain_of_many_shuffled_segments_in_order(self):
+        # a 3000-segment open zigzag, shuffled and some segments reversed: the chain is the
+        # known order (or its reverse), each segment flipped exactly where it was reversed
+        rng = np.random.default_rng(7)
+        n = 3000
+        P = np.c_[np.arange(n + 1, dtype=float), (np.arange(n + 1) % 2) * 0.5, np.zeros(n + 1)]
+        segs = [Part.makeLine(V(*P[k]), V(*P[k + 1])) for k in range(n)]
+        perm = rng.permutation(n)
+        flip = rng.random(n) < 0.5
+        given = [segs[k].reversed() if f else segs[k] for k, f in zip(perm, flip)]
+        order = pb.chain_edges(given)
+        where = {id(e): k for k, e in enumerate(given)}
+        idx = [int(perm[where[id(e)]]) for e, _f in order]
+        self.assertIn(idx, (list(range(n)), list(range(n))[::-1]))
+        forward = idx[0] == 0
+        for e, f in order:
+            self.assertEqual(f, bool(flip[where[id(e)]]) == forward)
+        # a branch (a third edge at a vertex) is refused
+        with self.assertRaisesRegex(CurveError, "do not form one chain"):
+            pb.chain_edges(segs[:3] + [Part.makeLine(V(*P[1]), V(1.0, -3.0, 0.0))])
+
     def test_wire_joined_exactly_in_any_order_and_direction(self):
         l1 = Part.makeLine(V(0, 0, 0), V(2, 0, 0))
         arc = Part.Edge(Part.ArcOfCircle(V(2, 0, 0), V(3, 1, 0), V(2, 2, 0)))
