@@ -29,7 +29,7 @@ from sketchwb_core import atomic_write
 from sketchwb_core.atomic_write import OutputError, atomic_output, check_output_path, write_text
 from sketchwb_core.bspline import BSplineCurve
 from sketchwb_core.points_io import read_curve, write_curve
-from freecad_sketchwb.cli import common, main, segment
+from freecad_sketchwb.cli import common, main, stroke_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT = 60
@@ -499,7 +499,7 @@ def test_hostile_json_through_the_real_cli(tmp_path):
         one_error_line(proc.stderr, str(path), words)
 
 
-@pytest.mark.parametrize("module", [atomic_write, common, segment])
+@pytest.mark.parametrize("module", [atomic_write, common, stroke_lines])
 def test_docstring_examples(module):
     failed, attempted = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)  # reports on stdout
     assert failed == 0 and attempted > 0

@@ -3,6 +3,7 @@
 import json
 import os
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -133,7 +134,13 @@ def test_an_endless_pipe_stops_at_the_limit(tmp_path, monkeypatch):
     finally:
         stop.set()
         fd = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # lets a writer waiting in open() go on and stop
-        t.join(timeout=10)
+        end = time.monotonic() + 30
+        while t.is_alive() and time.monotonic() < end:  # and one blocked in a full pipe's write()
+            try:
+                os.read(fd, 1 << 16)
+            except BlockingIOError:
+                pass
+            t.join(timeout=0.01)
         os.close(fd)
     assert not t.is_alive()
 
