@@ -225,8 +225,13 @@ def draw(t, p, exe, pixels, times, label, slow=None, ok_early=False):
             f"{label}: sample times are the X events' own timestamps, never decreasing")
     t.check(0.5 * th.duration_ms <= span <= 1.5 * th.duration_ms + 100,
             f"{label}: the recorded times span {span:.0f} ms, the stroke was sent over {th.duration_ms:.0f} ms")
-    t.check(1 <= rec.live_updates < got / 2, f"{label}: the live line followed the stroke on its timer "
-            f"({rec.live_updates} updates for {got} samples)")
+    from freecad_sketchwb.gui.stroke_recorder import LIVE_MS
+
+    # on a timer, not per event: at most one update per LIVE_MS of the stroke (a loaded machine
+    # delays the timer, giving fewer), and fewer updates than samples
+    most = min(got - 1, 1.5 * th.duration_ms / LIVE_MS + 3)  # 1.5: events queued behind a redraw arrive late
+    t.check(1 <= rec.live_updates <= most, f"{label}: the live line followed the stroke on its {LIVE_MS} ms timer "
+            f"({rec.live_updates} updates for {got} samples over {th.duration_ms:.0f} ms; at most {most:.0f})")
     if slow is not None:
         t.check(renders is not None and 1 <= renders < 0.6 * th.sent,
                 f"{label}: the view redrew {renders} times for {th.sent} samples (slowed: fewer redraws than samples)")
