@@ -17,9 +17,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from .bspline import CurveError
 
-__all__ = ["real_number", "whole_number"]
+__all__ = ["real_number", "whole_number", "plane_points"]
 
 
 def _bounds_text(minimum: float | None, maximum: float | None) -> str:
@@ -60,3 +62,26 @@ def whole_number(value: Any, name: str, minimum: int | None = None, maximum: int
     if x != int(x):
         raise CurveError(f"{name} must be a whole number{_bounds_text(minimum, maximum)}, got {value!r}")
     return int(x)
+
+
+def plane_points(points: Any, what: str, minimum: int = 0) -> np.ndarray:
+    """``points`` as a float array of shape ``(N, 2)``, all finite, ``N >= minimum``.
+
+    Raises
+    ------
+    CurveError
+        ``"<what> takes plane points, shape (N, 2); got ..."``, ``"point k is not
+        finite (NaN or infinity): ..."``, ``"<what> needs at least m points, got N"``.
+    """
+    try:
+        X = np.array(points, dtype=float)
+    except (TypeError, ValueError, OverflowError) as err:
+        raise CurveError(f"{what} takes plane points (numbers): {err}") from None
+    if X.ndim != 2 or X.shape[1] != 2:
+        raise CurveError(f"{what} takes plane points, shape (N, 2); got {X.shape}")
+    if not np.all(np.isfinite(X)):
+        bad = int(np.argmax(~np.all(np.isfinite(X), axis=1)))
+        raise CurveError(f"point {bad} is not finite (NaN or infinity): {X[bad].tolist()}")
+    if X.shape[0] < minimum:
+        raise CurveError(f"{what} needs at least {minimum} points, got {X.shape[0]}")
+    return X

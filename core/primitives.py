@@ -72,7 +72,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .bspline import BSplineCurve, CurveError, row_norms
-from .checks import real_number
+from .checks import plane_points, real_number
 
 __all__ = [
     "Line",
@@ -316,20 +316,6 @@ def point_distances(X: np.ndarray, polyline: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------- fits
 
 
-def _points(X: Any, minimum: int, what: str) -> np.ndarray:
-    try:
-        A = np.array(X, dtype=float)
-    except (TypeError, ValueError):
-        raise CurveError(f"{what} takes plane points, got {X!r:.60}") from None
-    if A.ndim != 2 or A.shape[1] != 2:
-        raise CurveError(f"{what} takes plane points, shape (N, 2); got {A.shape}")
-    if not np.all(np.isfinite(A)):
-        raise CurveError(f"{what}: the points must be finite numbers (no NaN or infinity)")
-    if A.shape[0] < minimum:
-        raise CurveError(f"{what} needs at least {minimum} points, got {A.shape[0]}")
-    return A
-
-
 def fit_line(X: Any) -> tuple[np.ndarray, np.ndarray]:
     """Total least-squares line: ``(point, unit direction)``.
 
@@ -344,7 +330,7 @@ def fit_line(X: Any) -> tuple[np.ndarray, np.ndarray]:
     >>> np.round(c, 6).tolist(), np.round(d, 6).tolist()
     ([1.0, 1.0], [0.707107, 0.707107])
     """
-    A = _points(X, 2, "fit_line")
+    A = plane_points(X, "fit_line", 2)
     c = A.mean(axis=0)
     _, _, vt = np.linalg.svd(A - c, full_matrices=False)
     d = vt[0]
@@ -417,7 +403,7 @@ def fit_circle(X: Any) -> tuple[np.ndarray, float]:
     >>> np.round(c, 9).tolist(), round(r, 9)
     ([2.0, -1.0], 5.0)
     """
-    A = _points(X, 3, "fit_circle")
+    A = plane_points(X, "fit_circle", 3)
     ext = float(np.ptp(A, axis=0).max())
     if ext == 0:
         raise CurveError("fit_circle: all points are equal")
@@ -626,8 +612,8 @@ def classify_segment(
     >>> classify_segment(np.c_[np.cos(a), np.sin(a)], tol=0.02).primitive.type
     'arc'
     """
-    A = _points(X, 2, "classify_segment")
-    F = A if fit_points is None else _points(fit_points, 2, "classify_segment")
+    A = plane_points(X, "classify_segment", 2)
+    F = A if fit_points is None else plane_points(fit_points, "classify_segment", 2)
     tol = real_number(tol, "tol", 0.0)
     if tol == 0:
         raise CurveError("classify_segment: the tolerance must be > 0")

@@ -149,7 +149,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .bspline import BSplineCurve, CurveError, magnitude_scale, row_norms
-from .checks import real_number
+from .checks import plane_points, real_number
 from .fitting import DEFAULT_MAX_LEVEL, distinct_steps, chord_parameters, finest_well_posed_level, fit_stroke
 from .multires import Multiresolution
 from .smoothing import tremor_filter
@@ -955,15 +955,7 @@ def clean_samples(points: Any, times: Any = None) -> tuple[np.ndarray, np.ndarra
     their times; ``T`` is None when no usable times were given.  The fitted
     curve's parameters are the chord-length parameters of ``X``.
     """
-    try:
-        X = np.array(points, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise CurveError(f"points must be numbers: {err}") from None
-    if X.ndim != 2 or X.shape[1] != 2:
-        raise CurveError(f"segmentation takes plane points, shape (N, 2); got {X.shape}")
-    if not np.all(np.isfinite(X)):
-        bad = int(np.argmax(~np.all(np.isfinite(X), axis=1)))
-        raise CurveError(f"point {bad} is not finite (NaN or infinity): {X[bad].tolist()}")
+    X = plane_points(points, "segmentation")
     T = None
     if times is not None:
         T = np.array(times, dtype=float).ravel()

@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from .bspline import CurveError, bounding_diagonal, row_norms
-from .checks import real_number
+from .checks import plane_points, real_number
 from .fitting import chord_parameters, distinct_steps
 from .primitives import (PARAM_PENALTY, MIN_SWEEP_DEG, TOL_REL, TOL_SIGMA, Arc, BSpline, Circle, Line,
                          classify_segment, estimate_noise, fit_circle, fit_closed_curve, fit_line, point_distances,
@@ -136,19 +136,6 @@ class StrokeSketch:
 
 
 # ------------------------------------------------------------------ helpers
-
-
-def _checked(points: Any) -> np.ndarray:
-    try:
-        X = np.array(points, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise CurveError(f"points must be numbers: {err}") from None
-    if X.ndim != 2 or X.shape[1] != 2:
-        raise CurveError(f"a stroke takes plane points, shape (N, 2); got {X.shape}")
-    if not np.all(np.isfinite(X)):
-        bad = int(np.argmax(~np.all(np.isfinite(X), axis=1)))
-        raise CurveError(f"point {bad} is not finite (NaN or infinity): {X[bad].tolist()}")
-    return X
 
 
 def _segmented_samples(X: np.ndarray, times: Any) -> np.ndarray:
@@ -471,7 +458,7 @@ def sketch_stroke(
     circle_rms_rel = real_number(circle_rms_rel, "circle_rms_rel", 0.0)
     close_tol = real_number(close_tol, "close_tol", 0.0, 1.0)
     adjust_slack = real_number(adjust_slack, "adjust_slack", 1.0)
-    X = _checked(points)
+    X = plane_points(points, "a stroke")
     if X.shape[0] and np.all(np.isfinite(X)):
         origin = X.min(axis=0)
         unit = bounding_diagonal(X)
