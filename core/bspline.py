@@ -373,6 +373,15 @@ class BSplineCurve:
         t[-self.degree - 1 :] = b
         return BSplineCurve.construct_fast(self.degree, t, self.poles, self.weights)
 
+    def reversed(self) -> "BSplineCurve":
+        """The same point set traversed the other way: ``r(u) = c(a + b - u)`` on the same range."""
+        a, b = self.domain
+        t = (a + b) - self.knots[::-1]
+        t[: self.degree + 1] = a
+        t[-self.degree - 1 :] = b
+        w = None if self.weights is None else self.weights[::-1]
+        return BSplineCurve.construct_fast(self.degree, t, self.poles[::-1], w)
+
     def scaled(self, factor: float) -> "BSplineCurve":
         """The curve with its poles multiplied by ``factor`` (about the origin; weights kept)."""
         return BSplineCurve.construct_fast(self.degree, self.knots, self.poles * float(factor), self.weights)

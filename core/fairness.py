@@ -313,15 +313,6 @@ def _json_safe(x: Any) -> Any:
 
 
 # --------------------------------------------------------------- the chain
-def _reverse(c: BSplineCurve) -> BSplineCurve:
-    a, b = c.domain
-    t = (a + b) - c.knots[::-1]
-    t[: c.degree + 1] = a
-    t[-c.degree - 1 :] = b
-    w = None if c.weights is None else c.weights[::-1]
-    return BSplineCurve.construct_fast(c.degree, t, c.poles[::-1], w)
-
-
 def _as_chain(curves: Any) -> list[BSplineCurve]:
     if isinstance(curves, BSplineCurve):
         return [curves]
@@ -523,7 +514,7 @@ def fairness_report(
     if n_spans > MAX_SPANS:
         raise CurveError(f"the curves have {n_spans} spans; a fairness report takes at most {MAX_SPANS}")
     flips = _orient(chain) if orient else [False] * len(chain)
-    oriented = [_reverse(c) if f else c for c, f in zip(chain, flips)]
+    oriented = [c.reversed() if f else c for c, f in zip(chain, flips)]
     planar, origin, frame = _plane(oriented)
     if chain[0].dim == 2:
         normal = [0.0, 0.0, 1.0]

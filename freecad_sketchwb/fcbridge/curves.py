@@ -191,16 +191,6 @@ def _tolerance(edge: "Part.Edge", tolerance: float | None) -> float:
     return max(ABS_TOL, APPROX_REL_TOL * float(edge.Length))
 
 
-def _reversed(c: BSplineCurve) -> BSplineCurve:
-    """The same point set traversed the other way: ``u -> a + b - u``."""
-    a, b = c.domain
-    t = (a + b) - c.knots[::-1]
-    t[: c.degree + 1] = a
-    t[-c.degree - 1 :] = b
-    w = None if c.weights is None else c.weights[::-1]
-    return BSplineCurve(c.degree, t, c.poles[::-1], w)
-
-
 def _edge_deviation(edge: "Part.Edge", curve: BSplineCurve, n: int = DEVIATION_SAMPLES) -> float:
     """Two-sided distance between an edge and a curve, from ``n`` samples of each:
     curve samples projected onto the edge by OCC, edge samples onto the curve."""
@@ -259,7 +249,7 @@ def convert_edge(edge: "Part.Edge", tolerance: float | None = None, dim: int | N
     else:
         conv = _approximate(edge, kind, _tolerance(edge, tolerance), dim)
     if edge.Orientation == "Reversed":
-        conv = EdgeConversion(_reversed(conv.curve), conv.exact, conv.deviation, conv.kind)
+        conv = EdgeConversion(conv.curve.reversed(), conv.exact, conv.deviation, conv.kind)
     return conv
 
 
@@ -447,7 +437,7 @@ def convert_edges(
     convs = []
     for edge, flip in chain:
         c = convert_edge(edge, tolerance, dim=3)
-        convs.append(EdgeConversion(_reversed(c.curve) if flip else c.curve, c.exact, c.deviation, c.kind))
+        convs.append(EdgeConversion(c.curve.reversed() if flip else c.curve, c.exact, c.deviation, c.kind))
     curve = join_curves([c.curve for c in convs])
     if dim is None or dim == 2:
         flat = bool(np.all(curve.poles[:, 2] == 0.0))

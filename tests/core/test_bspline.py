@@ -92,6 +92,24 @@ def test_json_round_trip_and_reparametrisation():
         BSplineCurve.from_dict({"degree": 3, "knots": [0, 1]})
 
 
+@pytest.mark.parametrize("rational", [False, True])
+def test_reversed_is_the_curve_run_backwards(rational):
+    rng = np.random.default_rng(4)
+    knots = np.r_[[0.5] * 4, 0.9, 1.3, 1.3, 2.0, [2.5] * 4]
+    P = rng.standard_normal((8, 3))
+    w = rng.uniform(0.5, 2.0, 8) if rational else None
+    c = BSplineCurve(3, knots, P, w)
+    r = c.reversed()
+    assert r.domain == c.domain
+    u = np.linspace(0.5, 2.5, 41)
+    np.testing.assert_allclose(r(u), c(3.0 - u), atol=1e-12)  # r(u) = c(a + b - u)
+    np.testing.assert_allclose(r(u, 1), -c(3.0 - u, 1), atol=1e-10)
+    BSplineCurve(r.degree, r.knots, r.poles, r.weights)  # a valid curve for the checked constructor
+    rr = r.reversed()
+    np.testing.assert_allclose(rr.knots, c.knots, rtol=0, atol=1e-15)  # a + b - (a + b - t): round-off only
+    np.testing.assert_array_equal(rr.poles, c.poles)
+
+
 def test_curves_are_immutable():
     c = BSplineCurve(3, uniform_knots(1), np.zeros((4, 2)))
     with pytest.raises(ValueError):
