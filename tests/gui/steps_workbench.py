@@ -572,7 +572,7 @@ def step_wb_segment_add(t):
 
 
 def step_wb_remove_knots_slow(t):
-    """A removal of seconds (method auto): busy bar, OK while it runs says 'finishing' and
+    """A removal of seconds (method optimal: the exact greedy loop; tolerance removal by auto is fast now): busy bar, OK while it runs says 'finishing' and
     commits when ready; OK on a shown result computes nothing again."""
     from freecad_sketchwb.features import remove_knots as rk_mod
 
@@ -586,14 +586,14 @@ def step_wb_remove_knots_slow(t):
         busy_text = t.widget(QtGui.QLabel, "sketchwbRkBusyText")
         t.check(not busy.isVisible(), f"{case}: no busy bar while the result is shown")
         m = t.widget(QtGui.QComboBox, "sketchwbRkMethod")
-        m.setCurrentIndex(m.findText("auto"))
+        m.setCurrentIndex(m.findText("optimal"))
         t.widget(QtGui.QDoubleSpinBox, "sketchwbRkTolerance").setValue(0.1)
         runs0 = rk_mod.CACHE_STATS["runs"]
         t0 = time.perf_counter()
         t.wait_until(lambda: not panel.busy or (busy.isVisible() and busy_text.text().startswith("computing...") and
                      busy_text.text() != "computing... (0.0 s)"), "Remove knots: busy bar with the time")
         t.check(busy.isVisible() and busy_text.text().startswith("computing..."),
-                f"{case}: busy bar and {busy_text.text()!r} while auto runs")
+                f"{case}: busy bar and {busy_text.text()!r} while the optimal removal runs")
         if case == "ok-while-computing":
             t.shot("wb_10_remove_knots_busy", "Remove knots panel: method auto, 0.1 mm, computing (busy bar, time)",
                    settle=False)
@@ -607,7 +607,7 @@ def step_wb_remove_knots_slow(t):
             gaps = [0.1] + [g for g, _cpu, _kind, _what in t.hb.long[n0:]]  # the heartbeat keeps gaps over 100 ms
             done_ms = (time.perf_counter() - t0) * 1e3
             t.check(panel.closed, "the panel closed itself when the result came")
-            t.say(f"measured: Remove knots OK during an auto run (67 poles, 0.1 mm): core {panel.last_compute_ms:.0f} ms, "
+            t.say(f"measured: Remove knots OK during an optimal run (67 poles, 0.1 mm): core {panel.last_compute_ms:.0f} ms, "
                   f"settings change to object created {done_ms:.0f} ms; longest GUI event-loop gap while waiting "
                   f"{'under ' if len(gaps) == 1 else ''}{max(gaps) * 1e3:.0f} ms")
         else:
@@ -617,11 +617,11 @@ def step_wb_remove_knots_slow(t):
             t.click("ok")
             ok_ms = (time.perf_counter() - t1) * 1e3
             t.check(panel.closed, "OK on a shown result closes at once")
-            t.say(f"measured: Remove knots OK with the result shown (auto, 0.1 mm): {ok_ms:.0f} ms from click to "
+            t.say(f"measured: Remove knots OK with the result shown (optimal, 0.1 mm): {ok_ms:.0f} ms from click to "
                   f"object created (the core run it reused took {core_ms:.0f} ms)")
         rk = [o for o in doc.Objects if o.Name.startswith("RemoveKnots") and o.Name not in before[0]]
-        t.check(len(rk) == 1 and rk[0].isValid() and rk[0].Method == "auto" and float(rk[0].Tolerance) == 0.1,
-                f"{case}: one new Remove knots object, auto, 0.1 mm")
+        t.check(len(rk) == 1 and rk[0].isValid() and rk[0].Method == "optimal" and float(rk[0].Tolerance) == 0.1,
+                f"{case}: one new Remove knots object, optimal, 0.1 mm")
         t.check(rk_mod.CACHE_STATS["runs"] - runs0 == 1,
                 f"{case}: one core computation in all (the panel's), {rk_mod.CACHE_STATS['runs'] - runs0} made")
         if rk:
