@@ -401,8 +401,9 @@ def _differentiate(node: Node) -> Node:
         if kind == "div":  # (a/b)' = a'/b - a b'/b^2
             return _sub(_div(da, b), _div(_mul(a, db), _pow(b, _c(2.0))))
         # pow
-        if b[0] == "const":  # (a^c)' = c a^(c-1) a'
-            return _mul(_mul(b, _pow(a, _c(b[1] - 1.0))), da)
+        if b[0] == "const":  # (a^c)' = a' c a^(c-1), 0 where a' is (a locally constant root of a)
+            outer = _mul(b, _pow(a, _c(b[1] - 1.0)))
+            return outer if _is(da, 1.0) else ("mulz", da, outer)
         if a[0] == "const":  # (c^b)' = c^b log(c) b'; 0^b = 0 where defined
             if a[1] == 0.0:
                 return _ZERO
@@ -422,8 +423,8 @@ def _differentiate(node: Node) -> Node:
         outer = node
     elif name == "log":
         return _div(da, a)
-    elif name == "sqrt":
-        return _div(da, _mul(_c(2.0), node))
+    elif name == "sqrt":  # a' / (2 sqrt a), 0 where a' is (sqrt of a locally constant 0)
+        return ("mulz", da, _div(_ONE, _mul(_c(2.0), node)))
     elif name == "sin":
         outer = _fn("cos", a)
     elif name == "cos":

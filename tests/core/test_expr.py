@@ -134,6 +134,8 @@ def test_derivative_matches_finite_differences(tree, x):
         ("exp(x) * sin(x)", math.exp(2) * math.sin(2), math.exp(2) * (math.sin(2) + math.cos(2)), 2 * math.exp(2) * math.cos(2)),
         ("x**x", 4.0, 4.0 * (math.log(2) + 1), 4.0 * (math.log(2) + 1) ** 2 + 2.0),
         ("abs(x - 3)", 1.0, -1.0, 0.0),
+        ("x**2 - sqrt(x - abs(x))", 4.0, 4.0, 2.0),
+        ("x + (x - abs(x))**0.5", 2.0, 1.0, 0.0),
         ("sqrt(x) / x", 2**-0.5, -0.5 * 2**-1.5, 0.75 * 2**-2.5),
         ("tanh(x) + cosh(x) - sinh(x)", math.tanh(2) + math.exp(-2), 1 - math.tanh(2) ** 2 - math.exp(-2),
          -2 * math.tanh(2) * (1 - math.tanh(2) ** 2) + math.exp(-2)),
