@@ -8,3 +8,6 @@ import FreeCAD
 
 if "freecad_sketchwb.fctests" not in getattr(FreeCAD, "__unit_test__", []):
     FreeCAD.__unit_test__ = list(getattr(FreeCAD, "__unit_test__", [])) + ["freecad_sketchwb.fctests"]
+
+# File > Import / Open of pen stroke files (the module is imported only when such a file is opened).
+FreeCAD.addImportType("Sketchwb pen strokes (*.jsonl *.scap)", "freecad_sketchwb.features.import_points")

@@ -36,11 +36,13 @@ pieces), :func:`fairness_report` measures what the eye looks for:
   one): the distance of the end points, the angle between the tangents in
   degrees, and the difference of the curvature vectors, absolute and relative
   to the larger one.
-* **a robust comb scale**: :func:`sketchwb_core.curvature.auto_scale` (the comb's
-  default), beside the curvature it is based on: the 95th percentile of the
-  unsigned curvature over arc length (Gauss-Legendre nodes on every span,
-  weighted by arc length), so that a spike at a corner, short in arc length,
-  does not set the scale.
+* **a robust comb scale**: :func:`robust_comb_scale` (the Curvature comb
+  object's default): an upper percentile of the unsigned curvature over arc
+  length, so that a spike at a corner, short in arc length, does not set the
+  scale, capped at a multiple of the median, so that tight bends over a larger
+  share of the length do not shrink the teeth either; beside it the 95th
+  percentile of the curvature (Gauss-Legendre nodes on every span, weighted by
+  arc length), which :func:`sketchwb_core.curvature.auto_scale` scales to.
 * **the deviation from a source curve**, if one is given:
   :func:`sketchwb_core.distance_certified.certified_deviation`.
 
@@ -79,6 +81,9 @@ __all__ = [
     "PLANE_REL_TOL",
     "CLOSED_REL_TOL",
     "MAX_SPANS",
+    "robust_comb_scale",
+    "ROBUST_PERCENTILE",
+    "ROBUST_SPREAD",
 ]
 
 #: Default hysteresis of :func:`fairness_report`: a turn of the curvature by less than this
@@ -94,6 +99,11 @@ CLOSED_REL_TOL = 1e-9
 MAX_SPANS = 20_000
 #: Chebyshev nodes per span added to the sequence of curvature values (a safety net).
 NODES_PER_SPAN = 8
+#: :func:`robust_comb_scale`: the upper curvature percentile (over arc length) the teeth are scaled to ...
+ROBUST_PERCENTILE = 90.0
+#: ... but never more than this many times the median curvature (so the median tooth is at least
+#: ``fraction / ROBUST_SPREAD`` of the size).
+ROBUST_SPREAD = 5.0
 #: Gauss-Legendre nodes per piece, and pieces per span, for the arc length and the curvature percentile.
 GAUSS_NODES = 16
 GAUSS_PIECES = 4
@@ -242,7 +252,7 @@ class FairnessReport:
     max_g0, max_g1_degrees, max_g2_relative : float
         Worst gaps over the joins (0 without joins).
     comb_scale : float
-        :func:`sketchwb_core.curvature.auto_scale` of the curves.
+        :func:`robust_comb_scale` of the curves (the comb object's default).
     comb_curvature : float
         The ``comb_percentile`` percentile of the curvature over arc length.
     comb_percentile : float
@@ -831,10 +841,11 @@ def _signed(kN: np.ndarray, tangent: np.ndarray, planar: bool, frame: np.ndarray
 
 
 def _comb_scale(chain: list[BSplineCurve], kq: float) -> float:
-    """:func:`~sketchwb_core.curvature.auto_scale`; where it cannot sample a curve (zero speed at an end),
-    the same rule, ``AUTO_TOOTH_FRACTION * extent / kq``, on the report's own percentile ``kq``."""
+    """:func:`robust_comb_scale` (the scale of the workbench's comb object); where it cannot sample a
+    curve (zero speed at an end), :func:`~sketchwb_core.curvature.auto_scale`'s rule,
+    ``AUTO_TOOTH_FRACTION * extent / kq``, on the report's own percentile ``kq``."""
     try:
-        return float(auto_scale(chain))
+        return float(robust_comb_scale(chain))
     except CurveError:
         D = extent(chain)
         return AUTO_TOOTH_FRACTION * D / kq if kq > 1e-9 / max(D, 1e-300) and D > 0 else 1.0
@@ -853,3 +864,112 @@ def _deviation(i: int, curve: BSplineCurve, source: BSplineCurve) -> Deviation:
     d = certified_deviation(curve, source)
     h = d.hausdorff
     return Deviation(i, float(h.value), float(h.lower), float(d.parametric.value), float(h.at), str(h.side))
+
+
+def robust_comb_scale(curves: BSplineCurve | Sequence[BSplineCurve], samples: int = 1025,
+                      fraction: float = AUTO_TOOTH_FRACTION, percentile: float = ROBUST_PERCENTILE,
+                      spread: float = ROBUST_SPREAD) -> float:
+    r"""A comb scale from robust statistics of the curvature: corners and spikes do not shrink the teeth.
+
+    The curvature :math:`\kappa` is sampled at ``samples`` points per curve
+    equally spaced in arc length (:func:`~sketchwb_core.curvature.comb`), every
+    sample weighted by its share of the length; samples with no curvature (the
+    straight parts, :math:`\kappa D \le 10^{-9}`) are left out, so that a
+    polygon with rounded corners is scaled to its corners.  With
+    :math:`\kappa_{50}` and :math:`\kappa_q` the weighted median and
+    ``percentile`` of the rest and :math:`D` the diagonal of the curves'
+    bounding box,
+
+    .. math::
+
+        \kappa_{ref} = \min(\kappa_q,\ c\,\kappa_{50}), \qquad s = f\,D / \kappa_{ref},
+
+    with :math:`c` = ``spread`` and :math:`f` = ``fraction``.  A tooth at
+    :math:`\kappa_{ref}` is :math:`fD` long, and the median tooth is between
+    :math:`fD/c` and :math:`fD` (4 % and 20 % of the size by default), however
+    tight the corners: a percentile alone (as
+    :func:`~sketchwb_core.curvature.auto_scale`) is taken over by tight bends
+    once they make more than :math:`100 - q` % of the length (the rounded
+    corners of a sketched polygon), and the teeth of the rest shrink to
+    nothing.  The median is the robust centre (half the length may be
+    spikes); the cap :math:`c\,\kappa_{50}` is a fence like Tukey's, on the
+    ratio scale.  The teeth in the tight bends are then longer than
+    :math:`fD`.  A circle of radius :math:`r` gets the teeth of
+    :func:`~sketchwb_core.curvature.auto_scale`: :math:`fD = 0.2 \cdot 2\sqrt2\,r`.
+
+    Parameters
+    ----------
+    curves : BSplineCurve or sequence of BSplineCurve
+        The selection the comb is drawn on (2-D or 3-D).
+    samples : int
+        Curvature samples per curve, 2 .. :data:`~sketchwb_core.curvature.MAX_TEETH`.
+    fraction : float
+        :math:`f` > 0.
+    percentile : float
+        :math:`q`, in (0, 100].
+    spread : float
+        :math:`c` >= 1.
+
+    Returns
+    -------
+    float
+        The scale :math:`s` (tooth length per unit curvature) for
+        :func:`~sketchwb_core.curvature.comb`; 1 for straight curves.
+
+    Raises
+    ------
+    CurveError
+        For an empty selection, something that is not a curve, a curve of
+        zero length or with zero speed, or bad ``fraction``, ``percentile``,
+        ``spread``.
+
+    Notes
+    -----
+    The comb is the thesis's fairness check by eye (ch. 5) made repeatable.
+
+    Examples
+    --------
+    Two arcs of radius 10 (curvature 0.1) of length 2 and one of radius 1 of
+    length 1, a fifth of the total: the 90th percentile is 1, the median 0.1,
+    so :math:`\kappa_{ref} = 5 \cdot 0.1` and the median tooth is 4 % of :math:`D`.
+
+    >>> import math
+    >>> def arc(r, x, angle):
+    ...     w = math.cos(angle / 2)
+    ...     P = [[x + r, 0], [x + r, r * math.tan(angle / 2)], [x + r * math.cos(angle), r * math.sin(angle)]]
+    ...     return BSplineCurve(2, [0, 0, 0, 1, 1, 1], P, [1, w, 1])
+    >>> arcs = [arc(10, 0, 0.2), arc(1, 5, 1.0), arc(10, 20, 0.2)]
+    >>> from sketchwb_core.curvature import extent
+    >>> round(robust_comb_scale(arcs) * 0.1 / extent(arcs), 3)
+    0.04
+    """
+    from .checks import whole_number
+    from .curvature import MAX_TEETH, comb
+
+    chain = [curves] if isinstance(curves, BSplineCurve) else list(curves) if isinstance(curves, (list, tuple)) else None
+    if not chain:
+        raise CurveError("robust_comb_scale takes a BSplineCurve or a non-empty list of them")
+    for i, c in enumerate(chain):
+        if not isinstance(c, BSplineCurve):
+            raise CurveError(f"robust_comb_scale: item {i} is a {type(c).__name__}, not a BSplineCurve")
+    samples = whole_number(samples, "the number of samples", 2, MAX_TEETH)
+    fraction = real_number(fraction, "robust_comb_scale: fraction", 0.0)
+    percentile = real_number(percentile, "robust_comb_scale: percentile", 0.0, 100.0)
+    spread = real_number(spread, "robust_comb_scale: spread", 1.0)
+    if not (fraction > 0 and 0 < percentile <= 100):
+        raise CurveError(f"robust_comb_scale: fraction must be > 0 and percentile in (0, 100], "
+                         f"got {fraction!r}, {percentile!r}")
+    k, w = [], []
+    for c in chain:
+        cb = comb(c, samples, 1.0)
+        k.append(cb.curvature)
+        w.append(np.full(samples, cb.arc_length[-1] / samples))
+    k, w = np.concatenate(k), np.concatenate(w)
+    D = extent(chain)
+    curved = k * D > 1e-9
+    if D <= 0 or not curved.any():
+        return 1.0
+    k, w = k[curved], w[curved]
+    kq = _weighted_percentile(k, w, percentile)
+    k50 = _weighted_percentile(k, w, 50.0)
+    return float(fraction * D / min(kq, spread * k50))

@@ -2,15 +2,18 @@
 
 The ``N`` pen samples :math:`X_k` get chord-length parameters :math:`u_k \\in
 [0, 1]`; the fit is the endpoint-interpolating uniform cubic B-spline with
-``2**j + 3`` poles that minimises
+``2**j + 3`` poles (or, with ``degree=p``, the uniform degree-``p`` B-spline
+with ``2**j + p`` poles on the same ``2**j`` spans) that minimises
 
 .. math::
 
     \\sum_k \\lVert C(u_k) - X_k \\rVert^2 \\quad\\text{subject to}\\quad
     C(0) = X_0,\\; C(1) = X_{N-1}.
 
-The normal equations :math:`B^T B\\, c = B^T X` are banded (7 bands), so the fit
-is linear in ``N`` (banded Cholesky).
+The normal equations :math:`B^T B\\, c = B^T X` are banded (``2 p + 1`` bands), so
+the fit is linear in ``N`` (banded Cholesky).  Only the cubic (the default)
+belongs to the filter bank of thesis 4.3-4.5 (smoothing, the tremor filter);
+degrees 4 to 7 are plain least-squares fits on the same uniform knots.
 
 Handling of awkward input (documented behaviour)
 ------------------------------------------------
@@ -24,7 +27,7 @@ Handling of awkward input (documented behaviour)
   so strokes at ``1e200`` or ``1e-200`` fit as they do at 1 (exactly scaled).
 * Levels (well-posedness): level ``j`` is taken only when the ``N`` distinct
   samples leave the least-squares problem well posed,
-  ``2**j + 3 <= N`` and ``2 * 2**j <= N`` (:func:`finest_well_posed_level`).
+  ``2**j + p <= N`` and ``2 * 2**j <= N`` (:func:`finest_well_posed_level`).
   A unique solution needs at least as many distinct parameters as poles; with
   as many, the fit interpolates the samples and, between them, is free to
   swing far outside the stroke; two samples a span on average keep the
@@ -69,7 +72,10 @@ __all__ = [
     "clean_points",
     "distinct_steps",
     "chord_parameters",
+    "checked_degree",
+    "n_fit_poles",
     "DEFAULT_MAX_LEVEL",
+    "DEGREES",
     "GAP_PENALTY",
     "SWING_LIMIT",
     "SWING_PENALTY_FACTOR",
@@ -79,6 +85,8 @@ __all__ = [
 
 #: Finest level chosen by default (2**16 + 3 poles).
 DEFAULT_MAX_LEVEL = 16
+#: Degrees a fit can take (3: the cubic of the filter bank, the default).
+DEGREES = (3, 4, 5, 6, 7)
 #: Relative weight of the second-difference penalty used only where spans are
 #: empty (against the mean diagonal of the normal equations): small enough to
 #: leave well-sampled spans alone (straight runs are not penalised at all),
@@ -172,26 +180,26 @@ def default_level(n_points: int) -> int:
     return int(min(DEFAULT_MAX_LEVEL, np.floor(np.log2(n_points / 4.0))))
 
 
-def finest_well_posed_level(n_distinct: int) -> int:
+def finest_well_posed_level(n_distinct: int, degree: int = 3) -> int:
     """The finest level ``j`` a fit of ``n_distinct`` distinct samples can take.
 
-    The largest ``j`` with ``2**j + 3 <= n_distinct`` (at least as many
+    The largest ``j`` with ``2**j + degree <= n_distinct`` (at least as many
     samples as poles: the least-squares solution can be unique) and
     ``2 * 2**j <= n_distinct`` (two samples a span on average: the fit
     averages the samples instead of interpolating them, which lets it swing
     between them), at most :data:`sketchwb_core.filterbank.MAX_LEVEL`;
-    -1 below 4 samples.
+    -1 below ``degree + 1`` samples.
 
     Examples
     --------
     >>> finest_well_posed_level(2000), finest_well_posed_level(4), finest_well_posed_level(64)
     (9, 0, 5)
     """
-    n = int(n_distinct)
-    if n < 4:
+    n, p = int(n_distinct), int(degree)
+    if n < p + 1:
         return -1
     j = 0
-    while j < fb.MAX_LEVEL and 2 ** (j + 1) + 3 <= n and 2 * 2 ** (j + 1) <= n:
+    while j < fb.MAX_LEVEL and 2 ** (j + 1) + p <= n and 2 * 2 ** (j + 1) <= n:
         j += 1
     return j
 
@@ -217,14 +225,24 @@ def _check_memory(n_samples: int, level: int | None) -> None:
         )
 
 
-def _checked_level(level, n_distinct: int) -> int:
+def checked_degree(degree) -> int:
+    """``degree`` checked: a whole number in :data:`DEGREES`."""
+    return whole_number(degree, "degree", DEGREES[0], DEGREES[-1])
+
+
+def n_fit_poles(level: int, degree: int = 3) -> int:
+    """Poles of the level-``level`` fit of degree ``degree``: ``2**level + degree``."""
+    return 2 ** int(level) + int(degree)
+
+
+def _checked_level(level, n_distinct: int, degree: int = 3) -> int:
     """``level`` checked against the well-posed range of ``n_distinct`` samples."""
     j = whole_number(level, "level", 0, fb.MAX_LEVEL)
-    top = finest_well_posed_level(n_distinct)
+    top = finest_well_posed_level(n_distinct, degree)
     if j > top:
         raise CurveError(
-            f"level {j} needs {fb.n_poles_of_level(j)} poles but the stroke has {n_distinct} distinct samples; "
-            f"the finest well-posed level is {top} ({fb.n_poles_of_level(top)} poles; a well-posed fit has at least "
+            f"level {j} needs {n_fit_poles(j, degree)} poles but the stroke has {n_distinct} distinct samples; "
+            f"the finest well-posed level is {top} ({n_fit_poles(top, degree)} poles; a well-posed fit has at least "
             f"as many samples as poles and two samples a span)"
         )
     return j
@@ -236,11 +254,11 @@ def _empty_span(u: np.ndarray, n_spans: int) -> bool:
     return bool(np.bincount(k, minlength=n_spans).min() == 0)
 
 
-def _schoenberg_whitney(knots: np.ndarray, u: np.ndarray, m: int) -> bool:
-    """Greedy check that each free basis function 1..m-2 can be matched to its own
-    sample strictly inside its support (then B^T B restricted to them is definite)."""
+def _schoenberg_whitney(knots: np.ndarray, u: np.ndarray, m: int, p: int = 3) -> bool:
+    """Greedy check that each free basis function 1..m-2 (degree ``p``) can be matched to its
+    own sample strictly inside its support (then B^T B restricted to them is definite)."""
     lo = knots[1 : m - 1]
-    hi = knots[5 : m + 3]
+    hi = knots[p + 2 : m + p]
     n = u.size
     # samples 0 and n-1 are the interpolated end points.  Greedy matching:
     # k_i = max(s_i, k_{i-1} + 1) with s_i the first usable sample after lo_i,
@@ -253,8 +271,8 @@ def _schoenberg_whitney(knots: np.ndarray, u: np.ndarray, m: int) -> bool:
     return bool(np.all(u[k] < hi))
 
 
-def fit_stroke(points, level: int | None = None) -> StrokeFit:
-    """Fit pen samples by the endpoint-interpolating level-``level`` cubic.
+def fit_stroke(points, level: int | None = None, degree: int = 3) -> StrokeFit:
+    """Fit pen samples by the endpoint-interpolating level-``level`` cubic (or degree ``degree``).
 
     Parameters
     ----------
@@ -265,6 +283,9 @@ def fit_stroke(points, level: int | None = None) -> StrokeFit:
         Level ``j`` of the fit (``2**j + 3`` poles), a whole number from 0 to
         :func:`finest_well_posed_level` of the number of distinct points; by
         default :func:`default_level` of it.
+    degree : int
+        Degree ``p`` of the fit, 3 (default) to 7 (:data:`DEGREES`): ``2**j + p``
+        poles on the ``2**j`` uniform spans of level ``j``.
 
     Returns
     -------
@@ -276,6 +297,7 @@ def fit_stroke(points, level: int | None = None) -> StrokeFit:
     CurveError
         For points that are not finite numbers of shape (N, 2) or (N, 3),
         fewer than 4 distinct points, a level that is not a whole number, a
+        degree outside 3..7, a
         level finer than the samples leave well posed (the message names the
         finest one), a fit needing more than :data:`MEMORY_BUDGET`, and a
         result that is not finite.
@@ -322,23 +344,29 @@ samples a span)
     except TypeError:
         n_given = 0
     _check_memory(n_given, None)  # before the points are even copied
+    p = checked_degree(degree)
     X, dropped = clean_points(points)
     N = X.shape[0]
-    j = default_level(N) if level is None else _checked_level(level, N)
+    if N < p + 1:
+        raise CurveError(f"a degree-{p} fit needs at least {p + 1} distinct points, got {N}")
+    if level is None:
+        j = min(default_level(N), finest_well_posed_level(N, p))
+    else:
+        j = _checked_level(level, N, p)
     _check_memory(N, j)
     scale = magnitude_scale(X)
     Xn = X / scale
     u = chord_parameters(Xn)
-    t = uniform_knots(2**j)
+    t = uniform_knots(2**j, p)
     # solved from the first sample: constants are reproduced only up to the
     # normal equations' rounding, which would otherwise scale with the distance
     # of the stroke from the origin
-    c, regularised = _solve(Xn - Xn[0], u, t, fb.n_poles_of_level(j))
+    c, regularised = _solve(Xn - Xn[0], u, t, n_fit_poles(j, p), p)
     c += Xn[0]
     c[0], c[-1] = Xn[0], Xn[-1]
-    unit = BSplineCurve.construct_fast(3, t, c)
+    unit = BSplineCurve.construct_fast(p, t, c)
     res = row_norms(unit(u) - Xn)
-    curve = BSplineCurve.construct_fast(3, t, scale_back(c, scale, "the fitted curve"))
+    curve = BSplineCurve.construct_fast(p, t, scale_back(c, scale, "the fitted curve"))
     return StrokeFit(
         curve=curve,
         level=j,
@@ -351,12 +379,12 @@ samples a span)
     )
 
 
-def _second_differences(t: np.ndarray, m: int) -> sp.csc_matrix:
+def _second_differences(t: np.ndarray, m: int, p: int = 3) -> sp.csc_matrix:
     """Second divided differences of the poles over their Greville abscissae,
     scaled to ``[1, -2, 1]`` inside: zero exactly on straight lines (whose poles
     are not equally spaced near the clamped ends)."""
-    g = (t[1 : m + 1] + t[2 : m + 2] + t[3 : m + 3]) / 3.0
-    h = 1.0 / (m - 3)
+    g = sum(t[k : m + k] for k in range(1, p + 1)) / float(p)
+    h = 1.0 / (m - p)
     a = h / np.diff(g)  # (m - 1,)
     rows = np.repeat(np.arange(m - 2), 3)
     cols = (np.arange(m - 2)[:, None] + np.arange(3)[None, :]).ravel()
@@ -364,15 +392,15 @@ def _second_differences(t: np.ndarray, m: int) -> sp.csc_matrix:
     return sp.csc_matrix((vals, (rows, cols)), shape=(m - 2, m))
 
 
-def _solve(X: np.ndarray, u: np.ndarray, t: np.ndarray, m: int) -> tuple[np.ndarray, bool]:
+def _solve(X: np.ndarray, u: np.ndarray, t: np.ndarray, m: int, p: int = 3) -> tuple[np.ndarray, bool]:
     """Poles of the constrained least-squares fit (module doc) and whether it was regularised."""
-    B = BSpline.design_matrix(u, t, 3).tocsc()
+    B = BSpline.design_matrix(u, t, p).tocsc()
     c = np.zeros((m, X.shape[1]))
     c[0], c[-1] = X[0], X[-1]
     Bf = B[:, 1 : m - 1]
     rhs = Bf.T @ (X - B[:, [0]] @ c[[0]] - B[:, [m - 1]] @ c[[m - 1]])
     A = (Bf.T @ Bf).tocsc()
-    regularised = _empty_span(u, m - 3) or not _schoenberg_whitney(t, u, m)
+    regularised = _empty_span(u, m - p) or not _schoenberg_whitney(t, u, m, p)
     if not regularised:
         try:
             c[1 : m - 1] = fb.BandedSPD(A).solve(np.asarray(rhs))
@@ -380,7 +408,7 @@ def _solve(X: np.ndarray, u: np.ndarray, t: np.ndarray, m: int) -> tuple[np.ndar
         except np.linalg.LinAlgError:  # numerically singular after all
             regularised = True
     if regularised:
-        D2 = _second_differences(t, m)
+        D2 = _second_differences(t, m, p)
         R = (D2.T @ D2).tocsc()
         Rff, Rfe = R[1 : m - 1][:, 1 : m - 1], R[1 : m - 1][:, [0, m - 1]] @ c[[0, m - 1]]
         base = max(A.diagonal().mean(), 1e-300)
@@ -401,6 +429,6 @@ def _swings(c: np.ndarray, X: np.ndarray) -> bool:
     return out > SWING_LIMIT * diag
 
 
-def make_stroke_fit(points, level: int | None = None) -> BSplineCurve:
+def make_stroke_fit(points, level: int | None = None, degree: int = 3) -> BSplineCurve:
     """The curve of :func:`fit_stroke`."""
-    return fit_stroke(points, level).curve
+    return fit_stroke(points, level, degree).curve

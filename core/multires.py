@@ -7,7 +7,10 @@ the wavelet details :math:`D^j` between them (thesis 1.3, 4.5).  From it:
 * :meth:`Multiresolution.poles` - the level-``j`` poles, the L2-best curve on
   level ``j``, optionally with the end conditions of thesis 4.7 (``"C0"``: end
   points kept; ``"C1"``: also the end first derivatives; ``"C2"``: also the
-  second derivatives);
+  second derivatives) or the geometric ones (``"G1"``: end points and tangent
+  directions; ``"G2"``: also the curvature vectors;
+  :mod:`sketchwb_core.end_conditions`), optionally taken from neighbour
+  curves (:meth:`Multiresolution.matched`);
 * :meth:`Multiresolution.curve` - the curve at a *real* level
   :math:`L = j + t`, :math:`f^{j+t} = (1 - t) f^j + t f^{j+1}` (thesis 4.5),
   written on the knots of level :math:`\\lceil L \\rceil`;
@@ -55,7 +58,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Literal, Sequence
 
 import numpy as np
@@ -66,6 +68,15 @@ from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, bounding_diagonal, magnitude_scale, require_finite, scale_back, uniform_knots
 from .checks import real_number, whole_number
 from .distance_estimate import estimate_parametric_distance
+from .end_conditions import (
+    GEOMETRIC,
+    EndTarget,
+    _end_basis_derivatives,
+    _free_blocks,
+    constrain_geometric,
+    end_states,
+    tangent_lengths,
+)
 
 __all__ = [
     "Continuity",
@@ -83,9 +94,10 @@ __all__ = [
     "REFIT_EXTRA_LEVELS",
 ]
 
-Continuity = Literal["none", "C0", "C1", "C2"]
-#: Number of derivatives kept at each end (-1: none).
-CONTINUITY_ORDER = {"none": -1, "C0": 0, "C1": 1, "C2": 2}
+Continuity = Literal["none", "C0", "C1", "C2", "G1", "G2"]
+#: Number of derivatives an end condition involves (-1: none); G1 and G2 keep
+#: the tangent direction (and curvature vector), not the derivatives themselves.
+CONTINUITY_ORDER = {"none": -1, "C0": 0, "C1": 1, "C2": 2, "G1": 1, "G2": 2}
 #: Refit of a non-uniform curve: finer levels are tried until the parametric
 #: deviation is below this fraction of the bounding-box diagonal.
 REFIT_REL_TOL = 1e-6
@@ -94,28 +106,19 @@ REFIT_EXTRA_LEVELS = 9
 
 
 def parse_continuity(c: str | None) -> str:
-    """Normalise ``none``/``C0``/``C1``/``C2`` (any case); clear error otherwise."""
+    """Normalise ``none``/``C0``/``C1``/``C2``/``G1``/``G2`` (any case); clear error otherwise."""
     if c is None:
         return "none"
     key = str(c).strip()
     for name in CONTINUITY_ORDER:
         if key.lower() == name.lower():
             return name
-    raise CurveError(f"continuity must be one of none, C0, C1, C2; got {c!r}")
+    raise CurveError(f"continuity must be one of none, C0, C1, C2, G1, G2; got {c!r}")
 
 
 def level_knots(j: int) -> np.ndarray:
     """Knot vector of level ``j`` on ``[0, 1]``."""
     return uniform_knots(2**j)
-
-
-@lru_cache(maxsize=64)
-def _end_basis_derivatives(j: int, r: int) -> np.ndarray:
-    """``D[d, i]``: the d-th derivative at 0 of basis function ``i`` of level
-    ``j`` (``i, d <= r``); lower triangular, as only ``N_0..N_d`` reach order d."""
-    t = level_knots(j)[:8]  # N_0..N_3 depend on the first 8 knots only
-    spl = BSpline(t, np.eye(4), 3)
-    return np.array([spl(0.0, d)[: r + 1] for d in range(r + 1)])
 
 
 @dataclass
@@ -174,6 +177,7 @@ class Multiresolution:
     details: dict[int, np.ndarray]
     domain: tuple[float, float] = (0.0, 1.0)
     end_source: BSplineCurve | None = field(default=None, repr=False)
+    match: tuple = field(default=(None, None), repr=False)
     _cache: dict = field(default_factory=dict, repr=False)
 
     # ----------------------------------------------------------- building
@@ -293,41 +297,71 @@ class Multiresolution:
         right = np.array([spl(1.0, d) for d in range(order + 1)])
         return left, right
 
+    def matched(self, start=None, end=None) -> "Multiresolution":
+        """The same levels with the start and/or end taking a neighbour's point, tangent and
+        curvature (:class:`~sketchwb_core.end_conditions.EndTarget` on this curve's
+        scale, or None: the curve's own end).  Returns a new object."""
+        d = self.levels[self.finest].shape[1]
+        for t in (start, end):
+            if t is not None and not (isinstance(t, EndTarget) and np.shape(t.point) == (d,)):
+                raise CurveError(f"a match target is an EndTarget of a {d}-D curve, got {t!r}")
+        return Multiresolution(self.finest, self.lowest, self.levels, self.details, self.domain,
+                               self.end_source, (start, end))
+
+    @property
+    def is_matched(self) -> bool:
+        return any(t is not None for t in self.match)
+
+    def end_states(self):
+        """What the end conditions keep at both ends (:func:`~sketchwb_core.end_conditions.end_states`:
+        the curve's own derivatives, or the match targets)."""
+        if "states" not in self._cache:
+            left, right = self.end_derivatives(2)
+            self._cache["states"] = end_states(left, right, self.match)
+        return self._cache["states"]
+
     def poles(self, level: int, continuity: str = "none") -> np.ndarray:
         """Poles of the L2-best level-``level`` curve meeting ``continuity``."""
         j = self._check(level)
         cont = parse_continuity(continuity)
         r = CONTINUITY_ORDER[cont]
-        if r < 0 or j == self.finest:
+        if r < 0 or (j == self.finest and not self.is_matched and cont != "G2"):
             return self.levels[j]
         key = (j, cont)
         if key not in self._cache:
-            self._cache[key] = self._constrained(j, r)
+            self._cache[key] = self._constrained(j, cont)
         return self._cache[key]
 
-    def _constrained(self, j: int, r: int) -> np.ndarray:
-        key = ("ends", r)
-        if key not in self._cache:
-            self._cache[key] = self.end_derivatives(r)
-        left, right = self._cache[key]
-        return constrain_ends(self.levels[j], j, r, left, right)
+    def _constrained(self, j: int, cont: str) -> np.ndarray:
+        left, right = self.end_states()
+        if cont in GEOMETRIC:
+            return constrain_geometric(self.levels[j], j, cont, left, right)
+        r = CONTINUITY_ORDER[cont]
+        return constrain_ends(self.levels[j], j, r, left.derivatives(r), right.derivatives(r))
 
     def fractional_poles(self, level: float, continuity: str = "none") -> tuple[int, np.ndarray]:
         """``(k, poles)`` of the curve at real ``level`` on the knots of level ``k = ceil(level)``.
 
         With end conditions (``C0`` and up) the end poles are the end points
-        exactly: the blend of two levels' equal end poles may round them.
+        exactly: the blend of two levels' equal end poles may round them.  The
+        blend keeps C0, C1, C2 and G1 ends; with G2 it is projected onto the
+        G2 curves of its knots (:mod:`sketchwb_core.end_conditions`, "Fractional
+        levels"), as the blend of two different end speeds changes the curvature.
         """
         L = real_number(level, "level", self.lowest, self.finest)
         j = math.floor(L)
         t = L - j
         if t == 0.0:
             return j, self.poles(j, continuity)
-        fine = self.poles(j + 1, continuity)
-        coarse_on_fine = fb.refinement_matrix(j + 1) @ self.poles(j, continuity)
+        cont = parse_continuity(continuity)
+        fine = self.poles(j + 1, cont)
+        coarse_on_fine = fb.refinement_matrix(j + 1) @ self.poles(j, cont)
         blend = (1.0 - t) * coarse_on_fine + t * fine
-        if CONTINUITY_ORDER[parse_continuity(continuity)] >= 0:
+        if CONTINUITY_ORDER[cont] >= 0:
             blend[0], blend[-1] = fine[0], fine[-1]
+        if cont == "G2":
+            left, right = self.end_states()
+            blend = constrain_geometric(blend, j + 1, "G2", left, right, tangent_lengths(blend, left, right))
         return j + 1, blend
 
     def curve(self, level: float | None = None, continuity: str = "none") -> BSplineCurve:
@@ -540,14 +574,3 @@ def constrain_ends(
     rhs = Guu.matrix @ C[free] + Guf @ (C[fixed] - c[fixed])
     c[free] = Guu.solve(rhs)
     return c
-
-
-@lru_cache(maxsize=128)
-def _free_blocks(j: int, nfix: int) -> tuple[fb.BandedSPD, sp.csr_matrix]:
-    """Gram blocks (free x free, factored; free x fixed) of level ``j`` with
-    ``nfix`` poles fixed at each end.  They depend on ``(j, nfix)`` only."""
-    G = fb.gram_matrix(j).tocsr()
-    m = G.shape[0]
-    rows = G[nfix : m - nfix]
-    fixed = np.r_[np.arange(nfix), np.arange(m - nfix, m)]
-    return fb.BandedSPD(rows[:, nfix : m - nfix]), rows[:, fixed].tocsr()

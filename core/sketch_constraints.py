@@ -354,7 +354,10 @@ class _Layout:
             if isinstance(p, Line):
                 out.append(Line(v[0:2].copy(), v[2:4].copy()))
             elif isinstance(p, Arc):
-                out.append(Arc(v[0:2].copy(), float(abs(v[2])), float(v[3]), float(v[4]), p.ccw))
+                a0, a1, r = float(v[3]), float(v[4]), float(v[2])
+                if r < 0:  # the same points with a positive radius: both angles turned by pi
+                    a0, a1, r = a0 + math.pi, a1 + math.pi, -r
+                out.append(Arc(v[0:2].copy(), r, a0, a0 + _arc_sweep(a0, a1, p.ccw), p.ccw))
             elif isinstance(p, Circle):
                 out.append(Circle(v[0:2].copy(), float(abs(v[2]))))
             else:
@@ -438,6 +441,36 @@ def redundant_constraints(prims: Sequence[Any], cons: Sequence[Constraint], rel_
     return out
 
 
+def _arc_sweep(a0: float, a1: float, ccw: bool) -> float:
+    """The signed sweep from ``a0`` to ``a1`` going ``ccw`` (or not), of magnitude in (0, 2 pi]:
+    what the two end angles mean whatever multiples of 2 pi the solver adds to them."""
+    w = (a1 - a0) if ccw else (a0 - a1)
+    w = math.fmod(w, 2 * math.pi)
+    if w <= 0:
+        w += 2 * math.pi
+    return w if ccw else -w
+
+
+def _arc_residuals(v: np.ndarray, ccw: bool, F: np.ndarray) -> np.ndarray:
+    """Distances of the samples ``F`` to the arc of variables ``v`` (centre, radius, end angles):
+    radial where a sample lies within the sweep, else to the nearer end point (as
+    :meth:`sketchwb_core.primitives.Arc.distances`), so that an arc cannot shrink or turn away
+    from its samples while its circle stays on them."""
+    c = v[0:2]
+    V = F - c
+    radial = np.hypot(V[:, 0], V[:, 1]) - v[2]
+    w = _arc_sweep(float(v[3]), float(v[4]), ccw)
+    lo = float(v[3]) if ccw else float(v[4])
+    rel = np.mod(np.arctan2(V[:, 1], V[:, 0]) - lo, 2 * math.pi)
+    out = rel > abs(w)
+    if not out.any():
+        return radial
+    ps = c + v[2] * np.array([math.cos(v[3]), math.sin(v[3])])
+    pe = c + v[2] * np.array([math.cos(v[4]), math.sin(v[4])])
+    ends = np.minimum(np.hypot(*(F - ps).T), np.hypot(*(F - pe).T))
+    return np.where(out, ends, radial)
+
+
 def _prim_residuals(p: Any, v: np.ndarray, v0: np.ndarray, F: np.ndarray, sigma: float) -> np.ndarray:
     """Residuals of one primitive (variables ``v``, starting values ``v0``) to its samples ``F``, over ``sigma``.
 
@@ -450,9 +483,11 @@ def _prim_residuals(p: Any, v: np.ndarray, v0: np.ndarray, F: np.ndarray, sigma:
         d = v[2:4] - v[0:2]
         n = math.hypot(d[0], d[1]) or 1.0
         return np.r_[((F[:, 0] - v[0]) * d[1] - (F[:, 1] - v[1]) * d[0]) / n / sigma, 1e-2 * (v - v0) / sigma]
-    if isinstance(p, (Arc, Circle)):
+    if isinstance(p, Circle):
+        return (np.hypot(F[:, 0] - v[0], F[:, 1] - v[1]) - v[2]) / sigma
+    if isinstance(p, Arc):
         r = (np.hypot(F[:, 0] - v[0], F[:, 1] - v[1]) - v[2]) / sigma
-        return np.r_[r, 1e-2 * v[2] * (v[3:5] - v0[3:5]) / sigma] if isinstance(p, Arc) else r
+        return np.r_[r, np.sqrt(max(len(F), 1) / 4.0) * v[2] * (v[3:5] - v0[3:5]) / sigma]
     return np.sqrt(max(len(F), 1) / 4.0) * (v - v0) / sigma
 
 

@@ -13,7 +13,11 @@ Levels
 level :math:`\\lceil L \\rceil` (thesis 4.5).  Since ``n`` depends on the
 curve, a *negative* level counts down from it: ``-1.5`` is ``n - 1.5``
 (:func:`resolve_level`, clipped at 0).  :func:`smooth_to_tolerance` finds the
-smoothest level whose curve stays within a distance of the input.
+fewest poles, and on them the smoothest level, whose curve stays within a
+two-sided distance of the input (:func:`default_tolerance`: a default one from
+the curve's size).  The end conditions are those of thesis 4.7 (C0, C1, C2)
+or the geometric G1, G2, optionally matched to neighbour curves
+(:mod:`sketchwb_core.end_conditions`).
 
 No more poles than the source (by default)
 ------------------------------------------
@@ -78,7 +82,6 @@ from . import filterbank as fb
 from .bspline import BSplineCurve, CurveError, magnitude_scale, require_finite, scale_back
 from .checks import real_number
 from .distance_certified import hausdorff_bound
-from .distance_estimate import GridDistanceEstimate
 from .fitting import StrokeFit
 from .multires import (
     CONTINUITY_ORDER,
@@ -100,6 +103,8 @@ __all__ = [
     "level_energies",
     "pole_cap",
     "is_exact_conic",
+    "default_tolerance",
+    "DEFAULT_REL_TOL",
     "MAX_DEFAULT_STRENGTH",
     "SEARCH_BISECTIONS",
     "CONIC_REL_TOL",
@@ -112,6 +117,8 @@ DEVIATION_RTOL = 1e-3
 #: Bisection steps on the fractional part in :func:`smooth_to_tolerance`
 #: (the level is found to ``2**-6`` of a level).
 SEARCH_BISECTIONS = 6
+#: :func:`default_tolerance`: this fraction of the curve's bounding diagonal.
+DEFAULT_REL_TOL = 1e-3
 #: :func:`is_exact_conic`: samples within this fraction of the curve's size of
 #: one ellipse (and poles within it of one plane).
 CONIC_REL_TOL = 1e-9
@@ -131,7 +138,8 @@ class SmoothResult:
         :func:`resolve_level`); ``"exact"`` for an exact conic returned as it
         is by :func:`smooth_to_tolerance`.
     continuity : str
-        The end conditions kept (``"none"``, ``"C0"``, ``"C1"``, ``"C2"``).
+        The end conditions kept (``"none"``, ``"C0"``, ``"C1"``, ``"C2"``,
+        ``"G1"``, ``"G2"``).
     finest_level : int
         The finest level usable: that of the input (of its refit), capped by
         :func:`pole_cap` unless more poles were allowed.
@@ -283,8 +291,9 @@ def _resolve(level: float, finest: int, dec: RefitDecomposition, source: BSpline
     return resolve_level(L, finest)
 
 
-def _result(dec: RefitDecomposition, source: BSplineCurve, L: float, cont: str, finest: int) -> SmoothResult:
-    mr = dec.multires
+def _result(dec: RefitDecomposition, source: BSplineCurve, L: float, cont: str, finest: int,
+            mr: Multiresolution | None = None, deviation: float | None = None) -> SmoothResult:
+    mr = dec.multires if mr is None else mr
     out = mr.curve(L, cont)
     return SmoothResult(
         curve=BSplineCurve.construct_fast(3, out.knots, require_finite(out.poles, "the smoothed curve")),
@@ -292,7 +301,7 @@ def _result(dec: RefitDecomposition, source: BSplineCurve, L: float, cont: str, 
         continuity=cont,
         finest_level=int(finest),
         refit_deviation=dec.refit_deviation,
-        deviation=hausdorff_bound(out, source, DEVIATION_RTOL).value,
+        deviation=hausdorff_bound(out, source, DEVIATION_RTOL).value if deviation is None else float(deviation),
     )
 
 
@@ -301,8 +310,38 @@ def _check_source(curve: BSplineCurve) -> None:
         raise CurveError(f"smoothing takes a BSplineCurve, got {type(curve).__name__}")
 
 
+def _check_match(match, cont: str) -> tuple:
+    """``(start, end)`` targets, None for none; a match needs end conditions."""
+    from .end_conditions import EndTarget
+
+    if match is None:
+        return (None, None)
+    try:
+        m = tuple(match)
+    except TypeError:
+        raise CurveError(f"match is (start target or None, end target or None), got {match!r}") from None
+    if len(m) != 2 or not all(t is None or isinstance(t, EndTarget) for t in m):
+        raise CurveError(f"match is (start target or None, end target or None), got {match!r}")
+    if any(t is not None for t in m) and cont == "none":
+        raise CurveError("matching an end to a neighbour needs end conditions: use continuity C0, C1, C2, G1 or G2")
+    return m
+
+
+def _decompose(unit: BSplineCurve, scale: float, match: tuple) -> tuple[RefitDecomposition, Multiresolution]:
+    """The refit's decomposition and its levels with the match targets (on ``unit``'s scale)."""
+    dec = Multiresolution.of_curve(unit)
+    mr = dec.multires
+    if any(t is not None for t in match):
+        mr = mr.matched(*(None if t is None else t.scaled(1.0 / scale) for t in match))
+    return dec, mr
+
+
 def smooth(
-    curve: BSplineCurve, level: float, continuity: str = "none", allow_more_poles: bool = False
+    curve: BSplineCurve,
+    level: float,
+    continuity: str = "none",
+    allow_more_poles: bool = False,
+    match: tuple | None = None,
 ) -> SmoothResult:
     """Smooth ``curve`` at the real ``level`` with the given end continuity.
 
@@ -316,27 +355,36 @@ def smooth(
         ``allow_more_poles``); the result lies on the knots of level
         ``ceil(L)``.  A negative level counts down from ``n``
         (:func:`resolve_level`).
-    continuity : {"none", "C0", "C1", "C2"}
+    continuity : {"none", "C0", "C1", "C2", "G1", "G2"}
         What the result keeps of the input at both ends (thesis 4.7): nothing,
-        the end points, also the end first derivatives, also the second ones.
+        the end points, also the end first derivatives, also the second ones;
+        or the end points and tangent directions (G1), also the curvature
+        vectors (G2), the tangent lengths free
+        (:mod:`sketchwb_core.end_conditions`).
     allow_more_poles : bool
         False (default): ``n`` is capped so the result has no more poles than
         ``curve`` (:func:`pole_cap`); True: every level of the refit.
+    match : (EndTarget or None, EndTarget or None), optional
+        Targets for the start and the end taken from neighbour curves
+        (:func:`~sketchwb_core.end_conditions.match_end`, in ``curve``'s
+        units): that end takes the neighbour's point, tangent direction and
+        (G2, C2) curvature instead of the curve's own.
 
     Returns
     -------
     SmoothResult
         The curve, the level taken, the refit's deviation and the Hausdorff
         distance of the result from the input.  A point or a polynomial Bezier
-        of degree <= 3 comes back as it is (module doc).
+        of degree <= 3 comes back as it is (module doc), unless an end is matched.
 
     Raises
     ------
     CurveError
         For a level that is not a number or finer than ``n`` (naming the cap
         and ``allow_more_poles`` when the cap is what refuses it), an unknown
-        continuity, a continuity the level has too few poles for (C2 needs
-        level 2), and a result that is not finite.
+        continuity, a continuity the level has too few poles for (C2 and G2
+        need level 2), a match without end conditions, and a result that is
+        not finite.
 
     Notes
     -----
@@ -345,7 +393,8 @@ def smooth(
         f^{j+t} = (1 - t)\\, P^{j+1} c^j + t\\, c^{j+1}, \\qquad L = j + t,
 
     with :math:`c^j` the L2-best level-:math:`j` poles meeting the end
-    conditions (:class:`~sketchwb_core.multires.Multiresolution`).
+    conditions (:class:`~sketchwb_core.multires.Multiresolution`); with G2 the
+    blend is projected onto the G2 curves of its knots.
 
     References
     ----------
@@ -366,7 +415,8 @@ def smooth(
     _check_source(curve)
     cont = parse_continuity(continuity)
     real_number(level, "level")
-    if not allow_more_poles:
+    m = _check_match(match, cont)
+    if not allow_more_poles and m == (None, None):
         if curve.is_point():
             return _as_is(curve, cont)
         if _single_bezier(curve):
@@ -374,14 +424,58 @@ def smooth(
             return _as_is(curve, cont)
     scale = magnitude_scale(curve.poles)
     unit = curve.scaled(1.0 / scale)
-    dec = Multiresolution.of_curve(unit)
+    dec, mr = _decompose(unit, scale, m)
     finest = _usable_finest(dec, curve, allow_more_poles)
-    return _result(dec, unit, _resolve(level, finest, dec, curve), cont, finest).scaled(scale)
+    return _result(dec, unit, _resolve(level, finest, dec, curve), cont, finest, mr).scaled(scale)
 
 
 def _lowest_level(continuity: str) -> int:
-    """Coarsest level on which the end conditions fit (C2 fixes 3 poles an end: level 2)."""
+    """Coarsest level on which the end conditions fit (C2 and G2 fix 3 poles an end: level 2)."""
     return 2 if CONTINUITY_ORDER[continuity] >= 2 else 0
+
+
+def default_tolerance(curve: BSplineCurve) -> float:
+    """The tolerance a smoothing takes when none is given.
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        The curve to smooth.
+
+    Returns
+    -------
+    float
+        :data:`DEFAULT_REL_TOL` of the curve's size, rounded down to one
+        significant digit.
+
+    Raises
+    ------
+    CurveError
+        For what is not a curve, and for a single point (no size).
+
+    Notes
+    -----
+    The size is the diagonal of the bounding box of dense samples of the curve
+    (not of its poles, which can lie far off it).  A thousandth of it is about
+    a pixel when the curve fills the view: a change the eye does not take for
+    a change of shape, yet hundreds of times the rounding of a CAD edge, so
+    the smoothing (thesis 4.5) has room to take far fewer poles.
+
+    Examples
+    --------
+    >>> from sketchwb_core.bspline import BSplineCurve
+    >>> default_tolerance(BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [300, 400]]))
+    0.5
+    """
+    _check_source(curve)
+    spans = np.unique(curve.knots).size - 1
+    X = curve(np.linspace(*curve.domain, 16 * max(spans, 1) + 33))
+    size = float(np.linalg.norm(np.ptp(X, axis=0)))
+    if not np.isfinite(size) or size == 0.0:
+        raise CurveError("a single point has no size to take a default tolerance from: give the tolerance")
+    t = DEFAULT_REL_TOL * size
+    e = math.floor(math.log10(t))
+    return float(math.floor(t / 10.0**e) * 10.0**e)
 
 
 def smooth_to_tolerance(
@@ -390,18 +484,20 @@ def smooth_to_tolerance(
     continuity: str = "C1",
     level: float | None = None,
     allow_more_poles: bool = False,
+    match: tuple | None = None,
 ) -> SmoothResult:
-    """The smoothest level whose curve stays within ``tol`` of ``curve``.
+    """The fewest poles, and on them the smoothest level, within ``tol`` of ``curve``.
 
     Parameters
     ----------
     curve : BSplineCurve
         Any curve, any magnitude (refitted first, as in :func:`smooth`).
     tol : float
-        The largest distance, > 0, each point of the curve may move (in the
-        curve's units).
-    continuity : {"C0", "C1", "C2"}
-        What the ends keep (thesis 4.7); the end points are always kept.
+        The largest two-sided (Hausdorff) distance, > 0, between the result
+        and the curve (in the curve's units).
+    continuity : {"C0", "C1", "C2", "G1", "G2"}
+        What the ends keep (thesis 4.7, :mod:`sketchwb_core.end_conditions`);
+        the end points are always kept.
     level : float, optional
         Take this level (see :func:`resolve_level`) instead of searching; the
         caller checks the deviation.
@@ -409,15 +505,17 @@ def smooth_to_tolerance(
         False (default): no level with more poles than ``curve``
         (:func:`pole_cap`), and an exact conic is returned as it is; True:
         every level of the refit, conics refitted too.
+    match : (EndTarget or None, EndTarget or None), optional
+        Neighbour targets for the ends, as in :func:`smooth`.
 
     Returns
     -------
     SmoothResult
-        As :func:`smooth`; ``deviation`` is the Hausdorff distance from
-        ``curve``.  An exact conic (:func:`is_exact_conic`) comes back as it
-        is with ``level == "exact"`` and deviation 0 (unless
-        ``allow_more_poles``); so do a point and a polynomial Bezier of degree
-        <= 3 (level 0).
+        As :func:`smooth`; ``deviation`` is the certified Hausdorff distance
+        from ``curve``, at most ``tol``.  An exact conic
+        (:func:`is_exact_conic`) comes back as it is with ``level == "exact"``
+        and deviation 0 (unless ``allow_more_poles`` or a match); so do a
+        point and a polynomial Bezier of degree <= 3 (level 0).
 
     Raises
     ------
@@ -428,16 +526,19 @@ def smooth_to_tolerance(
 
     Notes
     -----
-    The integer levels are walked down from the finest usable one, with
-    :math:`d(L) = \\max_u \\lVert f^L(u) - C(u)\\rVert` (the parametric
-    distance on a dense grid, :class:`~sketchwb_core.distance_estimate.GridDistanceEstimate`:
-    an upper bound of the Hausdorff distance, and how far each point of the
-    curve moves), to the first ``j`` with :math:`d(j) > tol`; between ``j``
-    and ``j + 1`` the fractional level is found by :data:`SEARCH_BISECTIONS`
-    bisection steps (:math:`d` is continuous in the level; the walk stops at
-    the first failure, so a non-monotone :math:`d` can only make the result
-    less smooth, never take it outside ``tol``).  An exact conic is within any
-    tolerance of itself, and a cubic refit would only approximate it.
+    With :math:`d(L)` the two-sided distance of the level-``L`` curve from
+    ``curve``, certified from above
+    (:func:`~sketchwb_core.distance_certified.hausdorff_bound`), the integer
+    levels are walked *up* from the coarsest the end conditions fit on to the
+    first ``j`` with :math:`d(j) \\le tol`: every coarser level, each with
+    fewer poles, is farther than ``tol`` (as far as the certified bound, within
+    :data:`DEVIATION_RTOL` of the true distance, tells).  On the
+    :math:`2^j + 3` poles of level ``j`` the smoothest real level
+    :math:`L \\in (j - 1, j]` within ``tol`` is found by
+    :data:`SEARCH_BISECTIONS` bisection steps (:math:`d` is continuous in the
+    level; the result is always one whose certified distance is within
+    ``tol``).  An exact conic is within any tolerance of itself, and a cubic
+    refit would only approximate it.
 
     References
     ----------
@@ -465,10 +566,11 @@ def smooth_to_tolerance(
         raise CurveError(f"tolerance must be a finite number > 0, got {tol!r}")
     cont = parse_continuity(continuity)
     if cont == "none":
-        raise CurveError("smoothing to a tolerance keeps the end points: use continuity C0, C1 or C2")
+        raise CurveError("smoothing to a tolerance keeps the end points: use continuity C0, C1, C2, G1 or G2")
     if level is not None:
         real_number(level, "level")
-    if not allow_more_poles:
+    m = _check_match(match, cont)
+    if not allow_more_poles and m == (None, None):
         if curve.is_point():
             return _as_is(curve, cont)
         if _single_bezier(curve):
@@ -479,7 +581,7 @@ def smooth_to_tolerance(
             return SmoothResult(curve, "exact", cont, 0, 0.0, 0.0)
     scale = magnitude_scale(curve.poles)
     unit = curve.scaled(1.0 / scale)
-    return _to_tolerance(unit, curve, t, scale, cont, level, allow_more_poles).scaled(scale)
+    return _to_tolerance(unit, curve, t, scale, cont, level, allow_more_poles, m).scaled(scale)
 
 
 def _to_tolerance(
@@ -490,45 +592,51 @@ def _to_tolerance(
     cont: str,
     level: float | None,
     allow_more_poles: bool,
+    match: tuple = (None, None),
 ) -> SmoothResult:
     """:func:`smooth_to_tolerance` on ``unit = source / scale`` (``tol`` in the source's units)."""
     t = tol / scale
-    dec = Multiresolution.of_curve(unit)
-    mr = dec.multires
+    dec, mr = _decompose(unit, scale, match)
     finest = _usable_finest(dec, source, allow_more_poles)
     if level is not None:
-        return _result(dec, unit, _resolve(level, finest, dec, source), cont, finest)
+        return _result(dec, unit, _resolve(level, finest, dec, source), cont, finest, mr)
     if dec.refit_deviation > t:
         raise CurveError(
             f"the curve cannot be refitted onto a uniform level within the tolerance "
             f"(refit deviation {dec.refit_deviation * scale:.3g} > {tol:.3g})"
         )
-    dist = GridDistanceEstimate(unit, max(2**mr.finest, np.unique(unit.knots).size - 1))
-    best = float(finest)
-    top = dist(mr.curve(best, cont))
-    if top > t:  # C2 at the finest level still only keeps C1 of the refit
+    known: dict[float, float] = {}
+
+    def dist(L: float) -> float:
+        if L not in known:
+            known[L] = hausdorff_bound(mr.curve(L, cont), unit, DEVIATION_RTOL).value
+        return known[L]
+
+    lowest = min(_lowest_level(cont), finest)
+    found = None
+    for j in range(lowest, finest + 1):
+        if dist(float(j)) <= t:
+            found = j
+            break
+    if found is None:
+        top = dist(float(finest))
         if finest < mr.finest:
             raise CurveError(
                 f"even level {finest}, the finest without more poles than the curve's {source.n_poles} "
                 f"({fb.n_poles_of_level(finest)} poles), deviates {top * scale:.3g} > {tol:.3g}; "
                 f"pass allow_more_poles=True (--allow-more-poles) to search the finer levels"
             )
-        raise CurveError(f"the finest level already deviates more than {tol:.3g}")
-    failed = None
-    for j in range(finest - 1, _lowest_level(cont) - 1, -1):
-        if dist(mr.curve(j, cont)) > t:
-            failed = j
-            break
-        best = float(j)
-    if failed is not None:
-        lo, hi = float(failed), best
+        raise CurveError(f"the finest level already deviates {top * scale:.3g}, more than {tol:.3g}")
+    best = float(found)
+    if found > lowest:
+        lo, hi = float(found - 1), best
         for _ in range(SEARCH_BISECTIONS):
             mid = 0.5 * (lo + hi)
-            if dist(mr.curve(mid, cont)) <= t:
+            if dist(mid) <= t:
                 best = hi = mid
             else:
                 lo = mid
-    return _result(dec, unit, best, cont, finest)
+    return _result(dec, unit, best, cont, finest, mr, dist(best))
 
 
 def _plane_basis(P: np.ndarray, rel_tol: float) -> tuple[np.ndarray, np.ndarray] | None:

@@ -50,7 +50,14 @@ derivative of the filtered fit at its last sample follows the last wiggle of
 the pen, and a coarse level forced onto it loops or hooks.  The end takes
 instead a robust derivative, :func:`end_tangent`: the direction of the line
 fitted to the last :data:`END_TANGENT_FRACTION` of the stroke's length, at the
-curve's mean speed there.  (Curves that are not pen strokes, such as CAD edges
+curve's mean speed there, and the curve follows that line over that end piece
+(:func:`straight_end_poles`): a pen often curls as it lands or lifts, by a turn
+too soft for :func:`sketchwb_core.segmentation.end_hooks` to cut, and a fine
+level that kept the curl while leaving the end along the line would hook
+there.  A closed stroke whose ends meet without a corner (the end directions
+within :data:`SEAM_CORNER_DEG`) gives its two ends one shared direction
+(:func:`seam_tangent`), so with C1 its closing join is tangent like an interior
+one (:meth:`StrokeModel.closing_tangent`).  (Curves that are not pen strokes, such as CAD edges
 smoothed by :func:`sketchwb_core.smoothing.smooth` or
 :func:`sketchwb_core.splitting.smooth_segment`, keep their exact end
 derivatives.)
@@ -95,7 +102,11 @@ __all__ = [
     "ENDS",
     "END_TANGENT_FRACTION",
     "end_tangent",
+    "seam_tangent",
+    "seam_turn_deg",
     "stroke_join_conditions",
+    "straight_end_poles",
+    "SEAM_CORNER_DEG",
 ]
 
 #: Coarser / finer move a level by this much (thesis: the tablet's left/right keys).
@@ -120,6 +131,9 @@ END_TANGENT_FRACTION = 0.05
 #: Samples per span of the curve for the end line fit (at least END_TANGENT_MIN_SAMPLES).
 END_TANGENT_SAMPLES = 8
 END_TANGENT_MIN_SAMPLES = 16
+#: A closed stroke whose end directions (:func:`seam_turn_deg`) differ by this many degrees or
+#: more has a corner where the pen met itself; else its closing join is tangent with C1.
+SEAM_CORNER_DEG = 40.0
 
 
 def end_tangent(curve: BSplineCurve, end: str, length: float) -> np.ndarray:
@@ -172,8 +186,28 @@ def end_tangent(curve: BSplineCurve, end: str, length: float) -> np.ndarray:
     return d * (arc / span)
 
 
+def seam_tangent(segs: Sequence[BSplineCurve], stroke_length: float) -> np.ndarray:
+    """The shared derivative at the seam of a closed stroke: the mean of the two
+    ends' :func:`end_tangent` over :data:`END_TANGENT_FRACTION` of ``stroke_length``
+    (derivatives with respect to the stroke curve's own parameter)."""
+    tail = END_TANGENT_FRACTION * float(stroke_length)
+    return 0.5 * (end_tangent(segs[-1], "end", tail) + end_tangent(segs[0], "start", tail))
+
+
+def seam_turn_deg(segs: Sequence[BSplineCurve], stroke_length: float) -> float:
+    """Degrees between the end directions (:func:`end_tangent`) of a closed stroke's last and
+    first segments at their common point: the turn of the closing join."""
+    tail = END_TANGENT_FRACTION * float(stroke_length)
+    u = end_tangent(segs[-1], "end", tail)
+    v = end_tangent(segs[0], "start", tail)
+    nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+    if nu == 0 or nv == 0:
+        return 180.0
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(u @ v) / (nu * nv)))))
+
+
 def stroke_join_conditions(
-    segs: Sequence[BSplineCurve], i: int, r: int, stroke_length: float
+    segs: Sequence[BSplineCurve], i: int, r: int, stroke_length: float, seam: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """End conditions of segment ``i`` of a pen stroke (see the module doc).
 
@@ -185,8 +219,10 @@ def stroke_join_conditions(
       derivatives there: the same vector, so the join is tangent, and on a
       curve that is C1 there (no corner) exactly its derivative;
     * at the two ends of the stroke, the derivative is :func:`end_tangent` over
-      :data:`END_TANGENT_FRACTION` of ``stroke_length`` (also when the ends of
-      a closed stroke meet: each end keeps its own direction).
+      :data:`END_TANGENT_FRACTION` of ``stroke_length``;
+    * with ``seam`` (a closed stroke whose ends meet without a corner), the
+      two ends instead take the same vector, :func:`seam_tangent`: the closing
+      join is tangent like an interior one.
 
     References
     ----------
@@ -200,17 +236,57 @@ def stroke_join_conditions(
     h = b - a
     left, right = np.array(left), np.array(right)
     tail = END_TANGENT_FRACTION * float(stroke_length)
+    shared = seam_tangent(segs, stroke_length) if seam and (i == 0 or i + 1 == len(segs)) else None
     if i > 0:
         nb = segs[i - 1]
         left[1] = h * 0.5 * (nb(nb.domain[1], 1) + seg(a, 1))
     else:
-        left[1] = h * end_tangent(seg, "start", tail)
+        left[1] = h * (shared if shared is not None else end_tangent(seg, "start", tail))
     if i + 1 < len(segs):
         nb = segs[i + 1]
         right[1] = h * 0.5 * (seg(b, 1) + nb(nb.domain[0], 1))
     else:
-        right[1] = h * end_tangent(seg, "end", tail)
+        right[1] = h * (shared if shared is not None else end_tangent(seg, "end", tail))
     return left, right
+
+
+def straight_end_poles(poles: np.ndarray, end: str, point: np.ndarray, derivative: np.ndarray,
+                       window: float) -> np.ndarray:
+    """Poles of a uniform clamped cubic on ``[0, 1]`` whose ``end`` piece is the straight line of the C1 end.
+
+    The line :math:`\\ell(u) = Q + u D` (``point`` :math:`Q`, ``derivative``
+    :math:`D`, for ``"start"``; :math:`Q - (1 - u) D` for ``"end"``) is
+    reproduced exactly by poles at the Greville abscissae
+    :math:`\\xi_k = (t_{k+1} + t_{k+2} + t_{k+3}) / 3`, :math:`P_k = \\ell(\\xi_k)`.
+    The poles whose Greville abscissae lie within the parameter ``window`` of
+    that end are replaced by those: with the first :math:`k` poles on the
+    line the curve is that line on :math:`[0, t_k]` (:math:`k \\ge 4`; the
+    window less about a span and a half) and leaves it with continuous
+    curvature; at least the first two poles (the C1 conditions: end point and
+    end derivative), at most a third of them, so that the rest of the curve
+    stays free.  The other poles are kept.
+
+    References
+    ----------
+    L. Chieppa, thesis (2009), 4.7 (end constraints of the levels).
+    """
+    if end not in ENDS:
+        raise CurveError(f"end must be one of {ENDS}, got {end!r}")
+    P = np.array(poles, dtype=float)
+    m = P.shape[0]
+    if P.ndim != 2 or m < 4:
+        raise CurveError(f"straight_end_poles takes the poles of a cubic, shape (m >= 4, d); got {P.shape}")
+    t = uniform_knots(m - 3, 3)
+    xi = (t[1:m + 1] + t[2:m + 2] + t[3:m + 3]) / 3.0
+    k = int(np.count_nonzero(xi <= float(window)))
+    k = min(max(k, 2), max(2, m // 3))
+    xi = xi[:k]
+    Q, D = np.asarray(point, dtype=float), np.asarray(derivative, dtype=float)
+    if end == "start":
+        P[:k] = Q + xi[:, None] * D
+    else:
+        P[m - k:] = (Q - xi[:, None] * D)[::-1]
+    return P
 
 
 def close_points(points: Any, rel_tol: float = CLOSE_REL_TOL, ramp: float = CLOSE_RAMP) -> tuple[np.ndarray, bool]:
@@ -271,6 +347,10 @@ class _Piece:
         self.mr = dec.multires
         self.finest = self.mr.finest
         self._poles: dict[tuple[int, int], np.ndarray] = {}
+        a, b = seg.domain
+        X = seg(np.linspace(a, b, 4 * max(seg.n_poles, 64) + 1))
+        #: Arc length of the segment (dense polyline estimate).
+        self.length = float(np.sum(row_norms(np.diff(X, axis=0))))
 
     def level_poles(self, j: int, r: int, left: np.ndarray, right: np.ndarray) -> np.ndarray:
         key = (j, r)
@@ -414,6 +494,8 @@ class StrokeModel:
         else:
             cj1 = piece.level_poles(j + 1, r, left, right)
             k, poles = j + 1, (1.0 - t) * (fb.refinement_matrix(j + 1) @ cj) + t * cj1
+        if r == 1:
+            poles = self._straight_ends(pieces, i, poles, left, right)
         poles[0], poles[-1] = left[0], right[0]  # the joins exactly
         a, b = piece.segment.domain
         out = BSplineCurve.construct_fast(3, uniform_knots(2**k, 3, a, b), poles)
@@ -422,12 +504,37 @@ class StrokeModel:
         self._smoothed[key] = out
         return out
 
+    def _straight_ends(self, pieces: list[_Piece], i: int, poles: np.ndarray, left: np.ndarray,
+                       right: np.ndarray) -> np.ndarray:
+        """A C1 stroke end follows its end line over the end piece the direction was fitted on
+        (:func:`straight_end_poles`; the window of :func:`end_tangent` in the segment's [0, 1])."""
+        piece = pieces[i]
+        want = min(END_TANGENT_FRACTION * self.curve_length, 0.5 * piece.length)
+        for end, cond, at_end in (("start", left, i == 0), ("end", right, i + 1 == len(pieces))):
+            speed = float(np.linalg.norm(cond[1]))
+            if at_end and speed > 0 and want > 0:
+                poles = straight_end_poles(poles, end, cond[0], cond[1], min(want / speed, 0.5))
+        return poles
+
+    def seam_tangent(self, params: Sequence[float]) -> bool:
+        """Whether the stroke is closed without a corner at its seam (:data:`SEAM_CORNER_DEG`):
+        then, with C1 at its first and last segments, the closing join is tangent."""
+        if not self.closed:
+            return False
+        key = ("seam", tuple(float(p) for p in params))
+        hit = self._conds.get(key)
+        if hit is None:
+            segs = [p.segment for p in self.pieces(params)]
+            hit = seam_turn_deg(segs, self.curve_length) < SEAM_CORNER_DEG
+            self._conds[key] = hit
+        return bool(hit)
+
     def _conditions(self, params: Sequence[float], i: int, r: int) -> tuple[np.ndarray, np.ndarray]:
         key = (tuple(params), int(i), int(r))
         hit = self._conds.get(key)
         if hit is None:
             segs = [p.segment for p in self.pieces(params)]
-            hit = stroke_join_conditions(segs, i, r, self.curve_length)
+            hit = stroke_join_conditions(segs, i, r, self.curve_length, self.seam_tangent(params))
             if len(self._conds) > 4096:
                 self._conds.clear()
             self._conds[key] = hit
@@ -442,6 +549,12 @@ class StrokeModel:
         """For each interior join: True where both segments beside it are C1."""
         c = state.continuity
         return [c[k] == "C1" and c[k + 1] == "C1" for k in range(len(c) - 1)]
+
+    def closing_tangent(self, state: StrokeState) -> bool:
+        """Whether the closing join (last end = first start) is tangent: a closed stroke
+        without a seam corner (:meth:`seam_tangent`) whose first and last segments are C1."""
+        c = state.continuity
+        return c[0] == "C1" and c[-1] == "C1" and self.seam_tangent(state.params)
 
     def with_params(self, state: StrokeState, params: Sequence[float]) -> StrokeState:
         """A state on new split parameters; segments that survive unchanged
@@ -689,6 +802,11 @@ class SketchSession:
 
     def closed(self, stroke: int) -> bool:
         return self.model(stroke).closed
+
+    def closing_tangent(self, stroke: int) -> bool:
+        """Whether the stroke's closing join is tangent (:meth:`StrokeModel.closing_tangent`)."""
+        k = self._stroke(stroke)
+        return self.models[k].closing_tangent(self.states[k])
 
     def split_points(self, stroke: int) -> np.ndarray:
         st = self.state(stroke)

@@ -61,7 +61,7 @@ from .primitives import (PARAM_PENALTY, MIN_SWEEP_DEG, TOL_REL, TOL_SIGMA, Arc, 
 from .segmentation import drop_spikes, segment_stroke
 from .sketch_constraints import (CENTER_REL, HV_DEG, PARALLEL_DEG, PERPENDICULAR_DEG, RADIUS_REL, TANGENT_DEG,
                                  Join, adjust_sketch, infer_constraints)
-from .stroke_session import CLOSE_REL_TOL, close_points
+from .stroke_session import CLOSE_REL_TOL, SEAM_CORNER_DEG, close_points
 
 __all__ = ["StrokeSketch", "sketch_stroke", "TRIM", "ADJUST_SLACK", "SEAM_CORNER_DEG", "SEAM_ARM", "CIRCLE_SWEEP_DEG", "CIRCLE_RMS_REL"]
 
@@ -79,8 +79,6 @@ SPLIT_ARM = 0.1
 SPLIT_SHARPNESS = 0.7
 #: The adjusted geometry may leave its samples by this many times the fitting tolerance.
 ADJUST_SLACK = 2.0
-#: A closed stroke whose end and start directions differ by this many degrees has a corner there.
-SEAM_CORNER_DEG = 40.0
 #: The end directions of a closed stroke: lines through this fraction of its length at each end.
 SEAM_ARM = 0.06
 #: An open stroke without corners sweeping at least this many degrees of a circle is a circle.

@@ -1,4 +1,5 @@
-"""The benchmark script still runs: ``bench_multires.py --quick`` exits 0 and prints its tables.
+"""The benchmark scripts still run: ``bench_multires.py --quick`` and ``bench_tolerance.py --quick``
+exit 0 and print their tables.
 
 This checks that the script works, not how fast anything is (benchmarks never
 assert on time).  It runs in a subprocess with the project's venv Python; it is
@@ -66,3 +67,34 @@ def test_bench_multires_quick_runs_and_prints_tables():
     # the OCC comparison actually ran (a time, not an error or 'OCP missing')
     fit = lines[lines.index(EXPECTED_TITLES[2]) + 4]
     assert "error" not in fit and "missing" not in fit and "not done" not in fit, fit
+
+
+TOLERANCE_SCRIPT = ROOT / "benchmarks" / "bench_tolerance.py"
+#: Written out here (not imported from the script), as above.
+TOLERANCE_HEADERS = ["method", "tolerance", "within", "over", "poles (within)", "ratio to", "dev/tol max"]
+
+
+@pytest.mark.slow
+@pytest.mark.cad
+def test_bench_tolerance_quick_runs_and_prints_both_tables(shared_data):
+    if importlib.util.find_spec("OCP") is None:
+        pytest.skip("OCP (cadquery-ocp) is not installed: the benchmark's OpenCASCADE rows cannot run")
+    proc = subprocess.run(
+        [_python(), str(TOLERANCE_SCRIPT), "--quick", "--data", str(shared_data)],
+        cwd=str(ROOT), capture_output=True, text=True, timeout=900,
+    )
+    assert proc.returncode == 0, f"benchmark failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}"
+    lines = proc.stdout.splitlines()
+    for prefix, methods in (("STEP edges (", ["sketchwb knots", "OCC ApproxCurve", "FITPACK splprep"]),
+                            ("Strokes (", ["sketchwb fit+knots", "OCC PointsToBSpline", "level default"])):
+        i = next((k for k, line in enumerate(lines) if line.startswith(prefix)), None)
+        assert i is not None, f"table {prefix!r}... not printed:\n{proc.stdout}"
+        assert set(lines[i + 1]) == {"="}, lines[i + 1]
+        for h in TOLERANCE_HEADERS:
+            assert h in lines[i + 2], f"column {h!r} missing from {lines[i + 2]!r}"
+        body = lines[i + 4 : lines.index("", i) if "" in lines[i:] else None]
+        for m in methods:
+            row = next((r for r in body if r.startswith(m)), None)
+            assert row is not None, f"no row of {m!r} in:\n" + "\n".join(body)
+            within, cases = row.split()[len(m.split()) + 2].split("/")
+            assert int(cases) > 0 and 0 <= int(within) <= int(cases), row

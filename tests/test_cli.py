@@ -82,7 +82,7 @@ def test_bad_curve_file(tmp_path, capsys):
 def test_bad_continuity(tmp_path, capsys):
     c = BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], [[0, 0], [1, 1], [2, 0], [3, 1]])
     (tmp_path / "c.json").write_text(c.to_json())
-    assert main(["smooth", str(tmp_path / "c.json"), "--level", "0", "--continuity", "G2",
+    assert main(["smooth", str(tmp_path / "c.json"), "--level", "0", "--continuity", "G3",
                  "-o", str(tmp_path / "o.json")]) == 2
     assert "continuity" in capsys.readouterr().err
 

@@ -161,3 +161,68 @@ def test_help_documents_the_budget(capsys):
         main(["remove-knots", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "--max-seconds S" in text and "default 120" in text and "--progress" in text
+
+
+def test_rebuild_to_tolerance(tmp_path, capsys):
+    c = make_curve(3, n=30)
+    (tmp_path / "c.json").write_text(c.to_json())
+    out = tmp_path / "o.json"
+    tol = 0.05
+    for degree, want, cont in (("4", 4, "C0"), ("keep", 3, "C1")):
+        assert main(["remove-knots", str(tmp_path / "c.json"), "--tol", str(tol), "--method", "rebuild",
+                     "--degree", degree, "--continuity", cont, "-o", str(out), "--json"]) == 0
+        s = json.loads(capsys.readouterr().out)
+        r = read_curve(out)
+        assert s["method"] == "rebuild" and s["degree"] == r.degree == want and s["stopped"] is None
+        assert s["poles_before"] == c.n_poles and s["poles_after"] == r.n_poles < c.n_poles
+        assert r.domain == c.domain and s["parametrization"] in ("arclength", "source")
+        np.testing.assert_allclose(r(np.array(c.domain)), c(np.array(c.domain)), atol=1e-12)
+        if cont == "C1":
+            for u in c.domain:
+                d0, d1 = c(u, 1), r(u, 1)
+                assert np.linalg.norm(d0 / np.linalg.norm(d0) - d1 / np.linalg.norm(d1)) < 1e-9
+        # interior knots on equal spans
+        inner = np.unique(r.knots)
+        np.testing.assert_allclose(np.diff(inner), np.diff(inner)[0], rtol=1e-9)
+        brute = brute_hausdorff(c, r)
+        assert brute - 2e-4 <= s["max_deviation"] <= tol and s["fewer_deviation"] > tol
+
+
+def test_rebuild_text_line_and_more_poles(tmp_path, capsys):
+    P = [[0, 0], [1, 3], [2, -3], [3, 3], [4, -3], [5, 3], [6, -3], [7, 0]]
+    c = BSplineCurve(7, [0] * 8 + [1] * 8, P)
+    (tmp_path / "c.json").write_text(c.to_json())
+    out = tmp_path / "o.json"
+    assert main(["remove-knots", str(tmp_path / "c.json"), "--tol", "1e-3", "--method", "rebuild",
+                 "-o", str(out)]) == 2
+    assert "allow more poles" in capsys.readouterr().err and not out.exists()
+    assert main(["remove-knots", str(tmp_path / "c.json"), "--tol", "1e-3", "--method", "rebuild",
+                 "--allow-more-poles", "-o", str(out)]) == 0
+    line = capsys.readouterr().out
+    r = read_curve(out)
+    assert line.startswith("rebuilt at degree 3 (8 -> ") and r.n_poles > 8 and r.degree == 3
+    assert brute_hausdorff(c, r) <= 1e-3 + 2e-4
+
+
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (["--count", "1", "--method", "rebuild"], "--method rebuild takes --tol T, not --count"),
+        (["--tol", "0.1", "--method", "rebuild", "--degree", "9"], "degree must be one of 3, 4, 5, 6, 7 or 'keep'"),
+        (["--tol", "0.1", "--method", "rebuild", "--degree", "x"], "--degree takes 3 to 7 or keep"),
+        (["--tol", "0.1", "--degree", "4"], "apply to --method rebuild only"),
+        (["--tol", "0.1", "--allow-more-poles"], "apply to --method rebuild only"),
+        (["--tol", "0.1", "--method", "rebuild", "--continuity", "G1"], "continuity must be C0 or C1"),
+    ],
+)
+def test_rebuild_bad_arguments(tmp_path, capsys, args, match):
+    (tmp_path / "c.json").write_text(make_curve().to_json())
+    out = tmp_path / "o.json"
+    try:
+        code = main(["remove-knots", str(tmp_path / "c.json"), *args, "-o", str(out)])
+    except SystemExit as err:
+        code = err.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert match in err.strip().splitlines()[-1]
+    assert not out.exists()

@@ -298,3 +298,35 @@ def test_errors(tmp_path, capsys):
     p3.write_text("x,y,z\n" + "\n".join(f"{i},{i * i},{i}" for i in range(10)) + "\n")
     code, _, err = run(capsys, "segment", p3)
     assert code == 2 and "plane points" in err
+
+
+def test_multiscale_corner_angle_is_given_in_degrees(tmp_path, capsys):
+    # a zigzag with turns of about 90 degrees (the V) and 30 degrees (a bend): the angle decides the bend
+    X = np.r_[v_points(), np.c_[2 + np.linspace(0, 1, 51)[1:] * np.cos(np.radians(75)),
+                                1 + np.linspace(0, 1, 51)[1:] * np.sin(np.radians(75))]]
+    f = tmp_path / "z.csv"
+    write_csv(f, X)
+    for angle in (20.0, 40.0, 120.0):
+        code, out, _ = run(capsys, "segment", f, "--json", "--angle", angle)
+        d = json.loads(out)
+        ref = segment_stroke(X, threshold=angle / 180.0)
+        assert code == 0 and d["threshold"] == pytest.approx(angle / 180.0)
+        assert d["params"] == pytest.approx(ref.params.tolist(), abs=1e-12)
+    default = json.loads(run(capsys, "segment", f, "--json")[1])
+    forty = json.loads(run(capsys, "segment", f, "--json", "--angle", "40")[1])
+    assert default["params"] == pytest.approx(forty["params"], abs=1e-12)
+    code, out, _ = run(capsys, "segment", f, "--angle", "40")
+    assert code == 0 and "corner angle 40 degrees" in out
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--angle", "200"], "0 to 180"),
+    (["--angle", "-1"], "0 to 180"),
+    (["--method", "thesis", "--angle", "40"], "--threshold TR"),
+    (["--threshold", "0.3"], "--angle DEG"),
+])
+def test_angle_and_threshold_belong_to_their_methods(tmp_path, capsys, argv, words):
+    f = tmp_path / "v.csv"
+    write_csv(f, v_points())
+    code, _, err = run(capsys, "segment", f, *argv)
+    assert code == 2 and words in err and "Traceback" not in err

@@ -5,7 +5,7 @@ Commands::
     sketchwb demo [-o DIR]
     sketchwb fit POINTS [--level J] [--filter [STRENGTH]] -o CURVE.json [--json]
     sketchwb smooth CURVE.json --level L [--continuity none|C0|C1|C2] -o OUT.json [--json]
-    sketchwb segment CURVE_OR_POINTS [--method multiscale|thesis] [--threshold T] [--json] [--plot FILE.png]
+    sketchwb segment CURVE_OR_POINTS [--method multiscale|thesis] [--angle DEG | --threshold TR] [--json] [--plot FILE.png]
     sketchwb sketch (POINTS | --jsonl STROKES.jsonl) [--json]
     sketchwb optimal-knots (--function F | --curve X Y | --bspline CURVE.json) --knots N ...
     sketchwb remove-knots CURVE.json (--count N | --tol T) ... -o OUT.json [--json]

@@ -2,8 +2,8 @@
 
 ::
 
-    sketchwb segment CURVE_OR_POINTS [--method multiscale|thesis] [--threshold T] [--json] [--plot FILE.png]
-    sketchwb segment --jsonl STROKES.jsonl [--method ...] [--threshold T]
+    sketchwb segment CURVE_OR_POINTS [--method multiscale|thesis] [--angle DEG | --threshold TR] [--json] [--plot FILE.png]
+    sketchwb segment --jsonl STROKES.jsonl [--method ...] [--angle DEG | --threshold TR]
 
 ``CURVE_OR_POINTS`` is a curve JSON (segmented as given: it should be the
 filtered curve) or pen samples (CSV, JSON, JSON lines: the first stroke), which
@@ -28,9 +28,12 @@ before it is read). A summary ``N strokes, M errors`` goes to standard error;
 the exit status is 0 if every stroke was segmented, 2 if any line failed (the
 summary then names those lines).
 
-``--threshold`` overrides the method's threshold: the thesis's ``tr`` on the
-normalised distance graph (0..1), or the multiscale turning excess as a fraction
-of a half turn (default 0.222 = 40 degrees).  ``--plot`` draws the curve, its
+``--angle`` overrides the multiscale method's corner angle, in degrees (0 to
+180, default 40), the unit of the workbench's Segment panel and its
+``CornerAngle`` property (the JSON's ``threshold`` is the core's value, that
+angle as a fraction of a half turn); ``--threshold`` overrides the thesis
+method's ``tr`` on the normalised distance graph (0..1).  Each refuses the
+other method.  ``--plot`` draws the curve, its
 baseline and the points beside the normalised distance graph with the
 threshold line (thesis figures 4.10, 4.11), and for the multiscale method also
 its strength graph.
@@ -48,6 +51,24 @@ from .common import number_arg, report
 from .common import plot_file, save_figure
 
 __all__ = ["register", "stroke_id"]
+
+
+#: The largest corner angle, degrees (a full reversal of the pen).
+MAX_ANGLE = 180.0
+
+
+def core_threshold(method: str, angle: float | None, threshold: float | None) -> float | None:
+    """The core's threshold from ``--angle`` (multiscale, degrees) or ``--threshold`` (thesis, ``tr``)."""
+    if angle is not None:
+        if method == "thesis":
+            raise CurveError("--angle is the multiscale corner angle; the thesis method takes --threshold TR (0..1)")
+        if not 0.0 <= angle <= MAX_ANGLE:
+            raise CurveError(f"--angle is a corner angle in degrees, 0 to {MAX_ANGLE:g}; got {angle:g}")
+        return angle / 180.0
+    if threshold is not None and method != "thesis":
+        raise CurveError("the multiscale method takes --angle DEG (the corner angle in degrees, default 40); "
+                         "--threshold is the thesis method's tr")
+    return threshold
 
 
 def _segment_file(path: Path, method: str, threshold: float | None):
@@ -70,14 +91,14 @@ def _run(args: argparse.Namespace) -> int:
         if args.plot is not None:
             raise CurveError("--plot draws one curve or stroke; it does not take --jsonl")
         return _run_jsonl(args)
-    seg = _segment_file(args.input, args.method, args.threshold)
+    seg = _segment_file(args.input, args.method, core_threshold(args.method, args.angle, args.threshold))
     if args.plot is not None:
         plot_segmentation(seg, args.plot)
     where = ", ".join(f"{p:.4g}" for p in seg.params) or "none"
     report(
         args,
         seg.to_dict(),
-        f"{len(seg.params)} feature points at t = {where} (method {seg.method}, threshold {seg.threshold:.3g}; "
+        f"{len(seg.params)} feature points at t = {where} (method {seg.method}, {_shown(seg)}; "
         f"baseline level {seg.baseline_level}, {seg.curvature_changes} curvature changes)"
         + (f"; plot written to {args.plot}" if args.plot is not None else ""),
     )
@@ -89,12 +110,21 @@ def _run_jsonl(args: argparse.Namespace) -> int:
 
     from .stroke_lines import run_stroke_lines
 
+    threshold = core_threshold(args.method, args.angle, args.threshold)
+
     def one(stroke) -> dict:
         if stroke.xy.shape[1] != 2:
             raise CurveError(f"segmentation takes plane points [x, y] or [x, y, t]; got {stroke.xy.shape[1]} coordinates")
-        return segment_stroke(stroke.xy, stroke.t, args.method, args.threshold).to_dict()
+        return segment_stroke(stroke.xy, stroke.t, args.method, threshold).to_dict()
 
     return run_stroke_lines(args.jsonl, one, "segment")
+
+
+def _shown(seg) -> str:
+    """The threshold in the unit the user gives it: degrees (multiscale) or ``tr`` (thesis)."""
+    if seg.method == "thesis":
+        return f"threshold {seg.threshold:.3g}"
+    return f"corner angle {180.0 * seg.threshold:.3g} degrees"
 
 
 def plot_segmentation(seg, path: Path) -> None:
@@ -160,8 +190,10 @@ def register(subparsers: Any) -> None:
                         "run goes on; exit status 0 if every line worked, 2 if any failed")
     p.add_argument("--method", default="multiscale", choices=["multiscale", "thesis"],
                    help="multiscale (default) or thesis (the rule of thesis 4.6)")
-    p.add_argument("--threshold", type=number_arg("--threshold"), default=None, metavar="T",
-                   help="override the method's threshold (thesis: tr in 0..1; multiscale: turn / 180 degrees)")
+    p.add_argument("--angle", type=number_arg("--angle"), default=None, metavar="DEG",
+                   help="multiscale: the corner angle in degrees, 0 to 180 (default 40)")
+    p.add_argument("--threshold", type=number_arg("--threshold"), default=None, metavar="TR",
+                   help="thesis: the threshold tr on the normalised distance graph, 0..1")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", type=plot_file("--plot"), default=None, metavar="FILE.png",
                    help="draw the curve, baseline, points and the distance graph")

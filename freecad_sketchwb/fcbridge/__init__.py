@@ -16,6 +16,12 @@ so import the module you need:
   (one B-spline geometry per segment, coincident and tangent constraints at
   the joins, attachment to a planar face, Part Design bodies) or into Part
   wires (:func:`~.sketcher.make_sketch`, :func:`~.sketcher.make_part_wires`).
+* :mod:`.sketch_primitives` - recognised lines, arcs, circles and free curves
+  of a stroke as Sketcher geometry with their constraints.
+* :mod:`.periodic` - periodic core curves <-> periodic ``Part.BSplineCurve``
+  (exact both ways), closed edge chains as closed sources.
+* :mod:`.replace_edge` - an edge of a shape put back on a new curve with
+  Part's API: curves on the faces, tolerances, checks naming the face.
 """
 
 __all__ = []

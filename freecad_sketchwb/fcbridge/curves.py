@@ -40,6 +40,7 @@ __all__ = [
     "to_geometry",
     "to_edge",
     "from_geometry",
+    "pole_array",
     "convert_edge",
     "convert_edges",
     "convert_geometry",
@@ -169,19 +170,24 @@ def from_geometry(
     m = c.getMultiplicities()
     if min(m[0], m[-1]) < c.Degree + 1:  # OCC's opened periodic curves are not clamped
         c.segment(c.FirstParameter, c.LastParameter)
-    poles = np.array([[v.x, v.y, v.z] for v in c.getPoles()], dtype=float)
     knots = np.repeat(np.array(c.getKnots(), dtype=float), np.array(c.getMultiplicities(), dtype=int))
     weights = np.array(c.getWeights(), dtype=float) if c.isRational() else None
+    return BSplineCurve(int(c.Degree), knots, pole_array(c, dim), weights)
+
+
+def pole_array(bs: "Part.BSplineCurve", dim: int | None = None) -> np.ndarray:
+    """The poles of ``bs`` as ``(n, 2)`` or ``(n, 3)`` numbers (``dim`` as in :func:`from_geometry`)."""
+    poles = np.array([[v.x, v.y, v.z] for v in bs.getPoles()], dtype=float)
     flat = bool(np.all(poles[:, 2] == 0.0))
     if dim is None:
         dim = 2 if flat else 3
     if dim == 2:
         if not flat:
             raise CurveError("the curve is not in the XY plane (some poles have z != 0)")
-        poles = poles[:, :2]
-    elif dim != 3:
+        return poles[:, :2]
+    if dim != 3:
         raise CurveError(f"dim must be 2, 3 or None, got {dim!r}")
-    return BSplineCurve(int(c.Degree), knots, poles, weights)
+    return poles
 
 
 # ------------------------------------------------------------------ edges

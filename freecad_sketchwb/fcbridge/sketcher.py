@@ -15,7 +15,10 @@ flag "tangent" and a flag "closed" (last end = first start).  Into a sketch:
   constraint already makes the two end points coincide, and adding both is
   reported as redundant (``solve() == -2``, checked on FreeCAD 0.20);
 * for a closed stroke a ``Coincident`` from the last end to the first start,
-  so that the sketch's wire is closed and Part Design can pad or pocket it.
+  so that the sketch's wire is closed and Part Design can pad or pocket it
+  (an endpoint-to-endpoint ``Tangent`` instead where the closing join is
+  tangent, ``closing_tangent``: a closed stroke without a corner where the
+  pen met itself).
 
 * for every snapped join between two strokes (:meth:`sketchwb_core.stroke_session.SketchSession.joins`,
   ``(stroke, "start"|"end", other stroke, "start"|"end")``) a ``Coincident``
@@ -66,11 +69,12 @@ __all__ = [
 
 @dataclass
 class StrokeCurves:
-    """One stroke for output: its segments, tangent flags per join, closed flag."""
+    """One stroke for output: its segments, tangent flags per join, closed flag, tangent closing join."""
 
     curves: list
     tangent: list = field(default_factory=list)
     closed: bool = False
+    closing_tangent: bool = False
 
     def check(self) -> None:
         if not self.curves:
@@ -91,7 +95,8 @@ def _as_strokes(strokes: Sequence[Any]) -> list[StrokeCurves]:
             sc = s
         elif isinstance(s, dict):
             curves = [c if isinstance(c, BSplineCurve) else BSplineCurve.from_dict(c) for c in s["curves"]]
-            sc = StrokeCurves(curves, list(s.get("tangent", [])), bool(s.get("closed", False)))
+            sc = StrokeCurves(curves, list(s.get("tangent", [])), bool(s.get("closed", False)),
+                              bool(s.get("closing_tangent", False)))
         else:
             raise CurveError(f"a stroke is a StrokeCurves or a dict, got {type(s).__name__}")
         sc.check()
@@ -140,7 +145,8 @@ def add_to_sketch(sketch, strokes: Sequence[Any], joins: Sequence[tuple] = ()) -
             kind = "Tangent" if tan else "Coincident"
             cons.append(Sketcher.Constraint(kind, geo[k], 2, geo[k + 1], 1))
         if sc.closed:
-            cons.append(Sketcher.Constraint("Coincident", geo[-1], 2, geo[0], 1))
+            kind = "Tangent" if sc.closing_tangent and len(geo) > 1 else "Coincident"
+            cons.append(Sketcher.Constraint(kind, geo[-1], 2, geo[0], 1))
         if cons:
             sketch.addConstraint(cons)
         out.append(geo)
@@ -180,7 +186,7 @@ def transform_strokes(strokes: Sequence[Any], placement) -> list[StrokeCurves]:
     for sc in items:
         curves = [BSplineCurve(c.degree, np.array(c.knots), np.array(c.poles) @ A.T + o,
                                None if c.weights is None else np.array(c.weights)) for c in sc.curves]
-        out.append(StrokeCurves(curves, list(sc.tangent), sc.closed))
+        out.append(StrokeCurves(curves, list(sc.tangent), sc.closed, sc.closing_tangent))
     return out
 
 
@@ -280,7 +286,7 @@ def make_part_wires(doc, placement, strokes: Sequence[Any], name: str = "SketchS
 
 def strokes_from_session(session) -> list[StrokeCurves]:
     """The strokes of a :class:`sketchwb_core.stroke_session.SketchSession` as output items."""
-    return [StrokeCurves(session.curves(k), session.tangent_joins(k), session.closed(k))
+    return [StrokeCurves(session.curves(k), session.tangent_joins(k), session.closed(k), session.closing_tangent(k))
             for k in range(session.n_strokes)]
 
 

@@ -17,8 +17,14 @@ common                test curves, oracles (OCC's evaluation, ``distToShape``), 
 test_features         the Part bridge, the sources, Fit, Smooth and Info, the addon face
 test_sketch           Sketcher output, Part Design, curvature combs of edges
 test_sketch_primitives  recognised strokes in Sketcher: lines, arcs, circles, constraints, Pad
+test_periodic         periodic curves as periodic Part B-splines, closed wires smoothed without a seam
 test_workbench        Segment, Smooth segment, Remove knots, Info on results, the knot-removal cache
+test_comb             the Curvature comb object, its numbers, Info's fairness lines
+test_properties_import  bad property values (one line, object kept), Segment in degrees, stroke import
+test_replace_edge     Replace edge: a new curve put back into its solid (Part level, document object)
 test_saved_documents  documents saved by earlier versions (``tests/freecad/data``) open and recompute
+test_smooth_tolerance  Smooth in tolerance mode, G1 / G2 ends, matched neighbour edges
+test_tolerance_fit    Fit and Smooth segment in tolerance mode (fewest poles within the tolerance), degree
 
 Oracles are independent of the code under test: OpenCASCADE's own evaluation
 (``Part.BSplineCurve.value``, ``distToShape``) against the core's scipy
@@ -46,6 +52,7 @@ from .test_sketch import (  # noqa: E402
     TestSketcherOutput,
 )
 from .test_sketch_primitives import TestPrimitiveSketch  # noqa: E402
+from .test_periodic import TestClosedFit, TestClosedSmooth, TestPeriodicBridge  # noqa: E402
 from .test_workbench import (  # noqa: E402
     TestGuiCommands,
     TestGuiPackageDoc,
@@ -57,32 +64,56 @@ from .test_workbench import (  # noqa: E402
     TestSegmentUserPoints,
     TestSmoothSegmentFeature,
 )
+from .test_comb import TestCombInfo, TestCombObject  # noqa: E402
+from .test_properties_import import (  # noqa: E402
+    TestBadPropertyValues,
+    TestImportPoints,
+    TestRemoveKnotsMode,
+    TestSegmentCornerAngle,
+)
+from .test_replace_edge import TestReplaceEdgeFeature, TestReplaceEdgePart  # noqa: E402
 from .test_saved_documents import (  # noqa: E402
     TestSavedBeforeViewProviderChange,
     TestSavedV010AllFeatures,
 )
+from .test_smooth_tolerance import TestSmoothTolerance  # noqa: E402
+from .test_tolerance_fit import TestFitToleranceMode, TestSmoothSegmentToleranceMode  # noqa: E402
 
 __all__ = [
     "TestAddon",
+    "TestBadPropertyValues",
+    "TestCombInfo",
+    "TestCombObject",
     "TestCurvatureCombEdges",
     "TestFitFeature",
+    "TestFitToleranceMode",
     "TestGuiCommands",
     "TestGuiPackageDoc",
+    "TestImportPoints",
     "TestInfo",
     "TestInfoOnResults",
     "TestNewFeatureViewProvider",
     "TestPartBridge",
     "TestPartDesign",
+    "TestPeriodicBridge",
+    "TestClosedFit",
+    "TestClosedSmooth",
     "TestPrimitiveSketch",
     "TestRemovalCache",
     "TestRemoveKnotsFeature",
+    "TestRemoveKnotsMode",
+    "TestReplaceEdgeFeature",
+    "TestReplaceEdgePart",
     "TestSavedBeforeViewProviderChange",
     "TestSavedV010AllFeatures",
+    "TestSegmentCornerAngle",
     "TestSegmentFeature",
     "TestSegmentUserPoints",
     "TestSketcherOutput",
     "TestSmoothFeature",
     "TestSmoothSegmentFeature",
+    "TestSmoothSegmentToleranceMode",
     "TestSmoothSession",
+    "TestSmoothTolerance",
     "TestSources",
 ]

@@ -360,7 +360,7 @@ class TestSmoothFeature(DocumentCase):
         src = self.add_curve(noisy_curve(4))
         n = len(self.doc.Objects)
         with self.assertRaisesRegex(CurveError, "continuity must be one of"):
-            smooth_mod.make_smooth(src, 2.0, "G2")
+            smooth_mod.make_smooth(src, 2.0, "G3")
         with self.assertRaisesRegex(CurveError, "level must be a finite number >= 0"):
             smooth_mod.make_smooth(src, float("nan"))
         box = self.doc.addObject("Part::Box", "Box")

@@ -92,6 +92,38 @@ class TestSketcherOutput(DocumentCase):
         self.assertEqual(len(pad.Shape.Solids), 1)
         self.assertAlmostEqual(pad.Shape.Volume / (7.0 * _shoelace(curves)), 1.0, places=4)
 
+    def test_closed_stroke_without_a_seam_corner_closes_with_a_tangent_constraint(self):
+        # a D drawn from the middle of its arc: corners at the line's ends, none where the pen met itself
+        a1, a2 = np.linspace(0, np.pi / 2, 60), np.linspace(-np.pi / 2, 0, 60)
+        X = np.r_[np.c_[50 * np.cos(a1), 50 * np.sin(a1)], np.c_[np.zeros(79), np.linspace(50, -50, 80)[1:]],
+                  np.c_[50 * np.cos(a2), 50 * np.sin(a2)][1:]]
+        X = X + np.random.default_rng(0).normal(0, 0.3, X.shape)
+        X[-1] = X[0]
+        sess = SketchSession()
+        sess.add_stroke(X)
+        sess.set_continuity(0, None, "C1")
+        sess.set_level(0, None, 3.0)
+        self.assertTrue(sess.closed(0) and sess.closing_tangent(0))
+        curves = sess.curves(0)
+        self.assertGreater(len(curves), 1)
+        body = self.doc.addObject("PartDesign::Body", "Body")
+        sk = body.newObject("Sketcher::SketchObject", "Profile")
+        so.make_sketch(self.doc, App.Placement(), so.strokes_from_session(sess), sketch=sk)
+        self.assertEqual([c.Type for c in sk.Constraints][-1], "Tangent")
+        self.assertEqual(sk.solve(), 0)
+        self.assertTrue(sk.Shape.Wires[0].isClosed())
+        # OCC's tangents on both sides of the closing join agree (no seam corner)
+        last, first = sk.Geometry[-1], sk.Geometry[0]
+        u = last.getD1(last.LastParameter)[1]
+        v = first.getD1(first.FirstParameter)[1]
+        self.assertLess(math.degrees(u.getAngle(v)), 1e-4)
+        pad = body.newObject("PartDesign::Pad", "Pad")
+        pad.Profile = sk
+        pad.Length = 5.0
+        self.doc.recompute()
+        self.assertTrue(pad.isValid(), pad.State)
+        self.assertEqual(len(pad.Shape.Solids), 1)
+
     def test_c1_joins_become_tangent_constraints_and_solving_moves_nothing(self):
         sess = _rectangle_session(c1=True)
         curves = sess.curves(0)

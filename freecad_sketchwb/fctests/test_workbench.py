@@ -120,7 +120,7 @@ class TestSegmentFeature(DocumentCase):
 
     def test_follow_proposal_and_threshold(self):
         _, obj = self.make()
-        obj.Threshold = 0.95  # a turning excess of 171 degrees: no corner is that sharp
+        obj.CornerAngle = 171.0  # degrees: no corner of the zig-zag turns that much
         self.doc.recompute()
         self.assertEqual((list(obj.AcceptedParameters), obj.SegmentCount, len(obj.Shape.Edges)), ([], 1, 1))
         obj.Method = "thesis"

@@ -14,10 +14,15 @@ info     poles, knots, degree and deviation of a curve, as text
 segment  ``make_segment``: a curve cut at its accepted feature points, one edge a segment (SegmentFeature)
 smooth_segment  ``make_smooth_segment``: one segment of a chain smoothed, joins C0/C1 (SmoothSegmentFeature)
 remove_knots    ``make_remove_knots``: fewer knots by count or tolerance (RemoveKnotsFeature)
+comb            ``make_comb``: the curvature comb of edges, teeth and envelope, curvature numbers (CombFeature)
+replace_edge    ``make_replace_edge``: a shape with one edge on a new curve, checked (ReplaceEdgeFeature)
+import_points   ``make_imported_points``: stroke and point files as polylines or vertices
+import_points   ``make_imported_points``, ``import_file``: stroke and point files as polylines or vertices (Part::Feature)
 
 Saved documents name the proxy classes by module path
 (``freecad_sketchwb.features.smooth.SmoothFeature``,
 ``freecad_sketchwb.features.fit.FitFeature``, ``...segment.SegmentFeature``,
-``...smooth_segment.SmoothSegmentFeature``, ``...remove_knots.RemoveKnotsFeature``): keep these paths, or leave an
+``...smooth_segment.SmoothSegmentFeature``, ``...remove_knots.RemoveKnotsFeature``,
+``...comb.CombFeature``, ``...replace_edge.ReplaceEdgeFeature``): keep these paths, or leave an
 alias behind when a class moves.  Nothing here imports numpy at package import.
 """

@@ -5,10 +5,19 @@ object stores the version that last built it in ``SketchwbVersion`` (read
 only), which :meth:`FeatureProxy.onDocumentRestored` can use to migrate old
 objects.  Results are computed only in ``execute``; a failure raises
 :class:`~sketchwb_core.bspline.CurveError` there, which FreeCAD shows on the object.
+
+Every subclass's ``execute`` runs inside :func:`guarded_execute`: when an
+input property edited since the last good result makes the computation fail
+(a level above the finest one, a negative tolerance), the report view gets one
+line ``sketchwb <Label>: <message>``, the edited properties return to the
+values of that result and the shape stays as it was.  A failure with no result
+to keep (a new object) or after a changed source fails the recompute as
+before, marking the object.
 """
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Sequence
 
 import FreeCAD
@@ -16,7 +25,8 @@ import FreeCAD
 from freecad_sketchwb import __version__
 
 __all__ = ["VERSION", "FeatureProxy", "add_property", "add_enum_property", "set_read_only", "new_feature",
-           "view_provider_class", "normalise_links", "link_value", "links_text", "display_points"]
+           "view_provider_class", "normalise_links", "link_value", "links_text", "display_points",
+           "guarded_execute", "one_line", "report_error", "set_hidden"]
 
 VERSION = __version__
 #: Property group of the inputs and of the computed values.
@@ -54,6 +64,65 @@ def display_points(P):
 
 def set_read_only(obj, name: str) -> None:
     obj.setEditorMode(name, 1)
+
+
+def set_hidden(obj, name: str, hidden: bool) -> None:
+    """Hide ``name`` in the property editor (editor mode 2) or show it again (0)."""
+    if name in obj.PropertiesList:
+        obj.setEditorMode(name, 2 if hidden else 0)
+
+
+def one_line(err: BaseException) -> str:
+    """The message of ``err`` on one line (a :class:`CurveError`'s text; else ``Type: text``)."""
+    from sketchwb_core.bspline import CurveError
+
+    text = str(err) if isinstance(err, CurveError) else f"{type(err).__name__}: {err}"
+    return " ".join(text.split())
+
+
+def report_error(obj, message: str) -> None:
+    """``sketchwb <Label>: <message>`` as one line in the report view."""
+    FreeCAD.Console.PrintError(f"sketchwb {obj.Label}: {' '.join(str(message).split())}\n")
+
+
+def _is_link(obj, name: str) -> bool:
+    return obj.getTypeIdOfProperty(name).startswith("App::PropertyLink")
+
+
+def _inputs(obj) -> list[str]:
+    return [n for n in obj.PropertiesList if obj.getGroupOfProperty(n) == INPUT_GROUP]
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(getattr(value, "UserString", value))
+
+
+def guarded_execute(run):
+    """``run`` (a proxy's ``execute``) with the guard of the module doc."""
+    if getattr(run, "sketchwb_guarded", False):
+        return run
+
+    @functools.wraps(run)
+    def execute(self, obj) -> None:
+        edited = sorted(self.edited_inputs())
+        try:
+            run(self, obj)
+        except Exception as err:
+            kept = self.kept_inputs()
+            if not kept or not edited or any(n not in kept for n in edited):
+                raise
+            for n in edited:
+                setattr(obj, n, kept[n])
+            self.keep_inputs(obj)
+            back = ", ".join(f"{n} = {_value_text(kept[n])}" for n in edited)
+            report_error(obj, f"{one_line(err)}; kept {back}")
+            return
+        self.keep_inputs(obj)
+
+    execute.sketchwb_guarded = True
+    return execute
 
 
 def _is_object(x: Any) -> bool:
@@ -146,6 +215,42 @@ class FeatureProxy:
     #: Dotted path of the view provider class; None: FreeCAD's default.
     VIEW_PROVIDER: str | None = None
 
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        if "execute" in cls.__dict__:
+            cls.execute = guarded_execute(cls.__dict__["execute"])
+
+    # the guard's memory: transient (not saved), rebuilt from the document on restore
+    def edited_inputs(self) -> set:
+        """Input properties changed since the last good result."""
+        if not hasattr(self, "_edited"):
+            self._edited = set()
+        return self._edited
+
+    def kept_inputs(self) -> dict:
+        """``{name: value}`` of the input properties (links excepted) of the last good result."""
+        return getattr(self, "_kept", None) or {}
+
+    def keep_inputs(self, obj) -> None:
+        """Remember the current inputs as those of a good result."""
+        kept = {}
+        for n in _inputs(obj):
+            if not _is_link(obj, n):
+                v = getattr(obj, n)
+                kept[n] = list(v) if isinstance(v, (list, tuple)) else v
+        self._kept = kept
+        self.edited_inputs().clear()
+
+    def onChanged(self, obj, prop: str) -> None:
+        if getattr(obj.Document, "Restoring", False) or prop not in obj.PropertiesList:
+            return
+        if obj.getGroupOfProperty(prop) == INPUT_GROUP:
+            self.edited_inputs().add(prop)
+        self.property_changed(obj, prop)
+
+    def property_changed(self, obj, prop: str) -> None:
+        """Called for every property change outside document restore (subclasses: editor modes)."""
+
     def __init__(self, obj):
         self.Type = self.TYPE
         obj.Proxy = self
@@ -162,8 +267,18 @@ class FeatureProxy:
 
     def onDocumentRestored(self, obj) -> None:
         """Add properties that newer versions introduced; the stored
-        ``SketchwbVersion`` tells which migration applies (none so far)."""
+        ``SketchwbVersion`` tells which migration applies (none so far).
+        A stored shape is the result of the stored inputs: the guard keeps them."""
         self._setup(obj)
+        self.restored(obj)
+        shape = getattr(obj, "Shape", None)
+        if shape is not None and not shape.isNull():
+            self.keep_inputs(obj)
+        else:
+            self.edited_inputs().clear()
+
+    def restored(self, obj) -> None:
+        """After :meth:`onDocumentRestored` added new properties: migrations (subclasses)."""
 
     def stamp(self, obj) -> None:
         if obj.SketchwbVersion != VERSION:

@@ -1,4 +1,4 @@
-"""Info: poles, knots, degree and deviation from the source, as text for the report view.
+"""Info: poles, knots, degree, fairness and deviation from the source, as text for the report view.
 
 For a sketchwb result the deviation is the one its last recompute measured:
 Hausdorff distance from the source curve (Smooth), largest point-to-curve
@@ -11,7 +11,18 @@ its own poles and knots, and where it comes from (a Segment edge is the source
 on its parameter range, exactly; the split parameters and the proposal are
 listed).  For any other edge it is
 the deviation of its conversion to a B-spline (0 when exact, see
-:mod:`freecad_sketchwb.fcbridge.curves`).  Nothing in the document changes.
+:mod:`freecad_sketchwb.fcbridge.curves`).
+
+Every curve also gets its fairness numbers
+(:func:`sketchwb_core.fairness.fairness_report`, thesis ch. 5): curvature and
+radius minimum and maximum, the number of curvature extrema and of inflections
+(torsion sign changes for a space curve), the largest curvature jump at an
+interior knot.  A selection of several edges ends with the gaps at the joins of
+their chain (in selection order, each edge turned to start where the previous
+one ends): G0 distance (mm), G1 angle (degrees), G2 difference of the
+curvature vectors (relative to the larger curvature, and in 1/mm).  A Curvature
+comb object (:mod:`.comb`) prints the numbers it computed.  Nothing in the
+document changes.
 """
 
 from __future__ import annotations
@@ -20,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["curve_info", "format_curve", "describe", "print_info", "MAX_ROWS"]
+__all__ = ["curve_info", "format_curve", "fairness_lines", "join_lines", "describe", "print_info", "MAX_ROWS"]
 
 #: Poles and knots listed in full up to this count; longer lists show both ends.
 MAX_ROWS = 24
@@ -75,6 +86,66 @@ def format_curve(curve, max_rows: int = MAX_ROWS) -> list[str]:
     return lines
 
 
+def _num(x: float | None, unit: str = "", infinite: str = "infinite") -> str:
+    if x is None or not np.isfinite(x):
+        return infinite
+    return f"{float(x):.6g}{unit}"
+
+
+def fairness_lines(curve) -> list[str]:
+    """Report lines of :func:`sketchwb_core.fairness.fairness_report` of one curve."""
+    from sketchwb_core.bspline import CurveError
+    from sketchwb_core.fairness import fairness_report
+
+    try:
+        r = fairness_report(curve)
+    except CurveError as err:
+        return [f"  fairness: not measured ({err})"]
+    turns = (f"inflections {r.curvature_sign_changes}" if r.curvature_sign_changes is not None
+             else f"torsion sign changes {r.torsion_sign_changes}")
+    j = r.max_knot_jump
+    jump = ("no interior knots" if j is None else
+            f"largest curvature jump at a knot {_num(j.absolute)} /mm (relative {j.relative:.3g}) at u = {_g(j.u)}")
+    return [
+        f"  curvature {_num(r.curvature_min.curvature)} .. {_num(r.curvature_max.curvature)} /mm, "
+        f"radius {_num(r.radius_min)} .. {_num(r.radius_max)} mm",
+        f"  fairness: curvature extrema {r.curvature_extrema}, {turns}, {jump}",
+    ]
+
+
+def join_lines(curves: list) -> list[str]:
+    """The G0 / G1 / G2 gaps at the joins of ``curves`` taken as a chain, in their order."""
+    from sketchwb_core.bspline import CurveError
+    from sketchwb_core.fairness import fairness_report
+
+    head = f"sketchwb info: joins of the {len(curves)} selected edges (in selection order)"
+    try:
+        r = fairness_report(curves)
+    except CurveError as err:
+        return [head, f"  not measured ({err})"]
+    lines = [head + (", closed" if r.closed else "")]
+    for g in r.joins:
+        where = ", ".join(_g(v) for v in g.point)
+        lines.append(f"  join {g.first + 1}-{g.second + 1} at ({where}): G0 {_num(g.g0)} mm, "
+                     f"G1 {g.g1_degrees:.6g} deg, G2 {_num(g.g2_relative)} relative ({_num(g.g2_absolute)} /mm)")
+    return lines
+
+
+def _comb_lines(obj) -> list[str]:
+    """A Curvature comb object: its numbers, as its last recompute found them."""
+    from .base import links_text
+
+    infl = "" if obj.Inflections < 0 else f", {obj.Inflections} inflections"
+    return [
+        f"sketchwb info: {obj.Label} (curvature comb of {links_text(obj.Source)}), {obj.TeethCount} teeth, "
+        f"scale {obj.ScaleUsed:.6g} mm^2 (automatic {obj.AutomaticScale:.6g})",
+        f"  curvature {_num(obj.CurvatureMin)} .. {_num(obj.CurvatureMax)} /mm, radius "
+        f"{_num(obj.RadiusMin)} .. {_num(obj.RadiusMax)} mm",
+        f"  {obj.CurvatureExtrema} curvature extrema{infl}, largest curvature jump at a knot "
+        f"{obj.LargestJump:.6g} /mm (relative {obj.LargestRelativeJump:.3g})",
+    ]
+
+
 def _edge_number(sub: str) -> int | None:
     return int(sub[4:]) if sub.startswith("Edge") and sub[4:].isdigit() else None
 
@@ -106,7 +177,11 @@ def _settings_lines(obj, kind: str) -> list[str]:
     if kind == "Sketchwb::Segment":
         acc = ", ".join(_g(u) for u in obj.AcceptedParameters) or "none"
         prop = ", ".join(_g(u) for u in obj.ProposedParameters) or "none"
-        thr = "the method's default" if obj.Threshold < 0 else _g(obj.Threshold)
+        from .segment import SegmentFeature
+
+        value = SegmentFeature.threshold_of(obj)
+        thr = ("the method's default" if value is None
+               else f"{_g(value)} degrees" if obj.Method == "multiscale" else _g(value))
         return [
             f"  split parameters (source curve): {acc}; {obj.SegmentCount} segments",
             f"  proposal: method {obj.Method}, threshold {thr}: {prop}"
@@ -169,7 +244,9 @@ def _describe_result(obj, subs: tuple[str, ...], kind: str, max_rows: int) -> li
     for k, edge in picked:
         if n > 1:
             lines.append(f"  Edge{k + 1} of {n}:")
-        lines += format_curve(pb.convert_edge(edge).curve, max_rows)
+        curve = pb.convert_edge(edge).curve
+        lines += format_curve(curve, max_rows)
+        lines += fairness_lines(curve)
         lines += _edge_lines(obj, kind, k, edge)
     return lines
 
@@ -179,11 +256,14 @@ def _describe_one(obj, subs: tuple[str, ...], max_rows: int) -> list[str]:
 
     proxy = getattr(obj, "Proxy", None)
     kind = getattr(proxy, "Type", "") or ""
+    if kind == "Sketchwb::Comb":
+        return _comb_lines(obj)
     if kind.startswith("Sketchwb::") and all(s.startswith("Edge") for s in subs):
         return _describe_result(obj, subs, kind, max_rows)
     res = resolve_curve([(obj, subs)], what="Info")
     lines = [f"sketchwb info: {res.description}"]
     lines += format_curve(res.curve, max_rows)
+    lines += fairness_lines(res.curve)
     conv = res.conversion
     if conv.exact:
         lines.append(f"  deviation from the source: 0 (the {conv.kind} is converted exactly)")
@@ -198,13 +278,31 @@ def describe(source: Any, max_rows: int = MAX_ROWS) -> str:
     from .base import normalise_links
 
     blocks = []
-    for obj, subs in normalise_links(source):
+    links = normalise_links(source)
+    for obj, subs in links:
         if subs:
             for s in subs:
                 blocks.append("\n".join(_describe_one(obj, (s,), max_rows)))
         else:
             blocks.append("\n".join(_describe_one(obj, (), max_rows)))
+    curves = _chain_curves(links)
+    if len(curves) > 1:
+        blocks.append("\n".join(join_lines(curves)))
     return "\n".join(blocks) + "\n"
+
+
+def _chain_curves(links) -> list:
+    """The selected edges as 3-D curves, in order (whole objects: all their edges; combs left out)."""
+    from sketchwb_core.bspline import CurveError
+
+    from ..fcbridge import curves as pb
+    from .sources import _edges
+
+    picked = [(o, s) for o, s in links if getattr(getattr(o, "Proxy", None), "Type", "") != "Sketchwb::Comb"]
+    try:
+        return [pb.convert_edge(e, dim=3).curve for e in _edges(picked, "Info")]
+    except CurveError:
+        return []
 
 
 def print_info(source: Any, max_rows: int = MAX_ROWS) -> str:

@@ -15,7 +15,9 @@ on the reduced knots, always fitted to the original), ``optimal`` (the
 thesis's removal on :math:`C''` with the knots re-placed), ``auto`` (every
 available step, the best one kept).  ``Continuity``: the ends keep their
 points (C0) or also their tangents (C1).  The result's ``MaxDeviation`` is the
-core's certified two-sided distance (never below the true one).
+core's certified two-sided distance (never below the true one), ``RemovedCount``
+the poles removed.  The property editor shows the amount of the object's mode
+only (``Count`` or ``Tolerance``; the other one is hidden).
 :func:`run_removal` keeps its last results (keyed by the curve, bit for bit,
 and the settings), so the panel's computation is the one OK commits.
 
@@ -32,7 +34,7 @@ from collections import OrderedDict
 from typing import Any
 
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
-from .base import add_enum_property, add_property, link_value, new_feature, normalise_links
+from .base import add_enum_property, add_property, link_value, new_feature, normalise_links, set_hidden
 
 __all__ = ["make_remove_knots", "RemoveKnotsFeature", "run_removal", "curve_fingerprint", "clear_cache",
            "CACHE_STATS", "MODES", "METHODS", "CONTINUITIES"]
@@ -173,7 +175,8 @@ class RemoveKnotsFeature(FeatureProxy):
         add_property(obj, "App::PropertyLinkSubList", "Source", INPUT_GROUP,
                      "Edges meeting end to end, or a wire: the curve to simplify")
         add_enum_property(obj, "Mode", "Remove Count knots, or as many as Tolerance allows", MODES, "tolerance")
-        add_property(obj, "App::PropertyInteger", "Count", INPUT_GROUP, "Knot copies to remove (Mode count)", 1)
+        add_property(obj, "App::PropertyIntegerConstraint", "Count", INPUT_GROUP, "Knot copies to remove (Mode count)",
+                     (1, 0, 2**31 - 1, 1))
         add_property(obj, "App::PropertyLength", "Tolerance", INPUT_GROUP,
                      "Largest distance the curve may move (Mode tolerance)", 0.1)
         add_enum_property(obj, "Method", "Removal step: auto (best of all), standard (Tiller), lsq (least squares), "
@@ -184,6 +187,8 @@ class RemoveKnotsFeature(FeatureProxy):
                      read_only=True)
         add_property(obj, "App::PropertyInteger", "PolesAfter", RESULT_GROUP, "Poles of the result",
                      read_only=True)
+        add_property(obj, "App::PropertyInteger", "RemovedCount", RESULT_GROUP, "Poles removed (PolesBefore - PolesAfter)",
+                     read_only=True)
         add_property(obj, "App::PropertyLength", "MaxDeviation", RESULT_GROUP,
                      "Two-sided distance between the source and the result (certified upper bound)",
                      read_only=True)
@@ -191,6 +196,20 @@ class RemoveKnotsFeature(FeatureProxy):
                      "Which step made the final curve (+moved: knots moved)", read_only=True)
         add_property(obj, "App::PropertyString", "SourceConversion", RESULT_GROUP,
                      "How the source edges became one B-spline", read_only=True)
+        self.show_mode(obj)
+
+    def show_mode(self, obj) -> None:
+        """Show the amount of the current mode (``Count`` or ``Tolerance``), hide the other."""
+        if "Mode" in obj.PropertiesList:
+            set_hidden(obj, "Count", obj.Mode != "count")
+            set_hidden(obj, "Tolerance", obj.Mode != "tolerance")
+
+    def property_changed(self, obj, prop: str) -> None:
+        if prop == "Mode":
+            self.show_mode(obj)
+
+    def restored(self, obj) -> None:
+        self.show_mode(obj)
 
     def execute(self, obj) -> None:
         from ..fcbridge import curves as pb
@@ -199,5 +218,6 @@ class RemoveKnotsFeature(FeatureProxy):
         src = resolve_curve(obj.Source, what="Remove knots")
         res = run_removal(src.curve, obj.Mode, obj.Count, float(obj.Tolerance), obj.Method, obj.Continuity)
         self.store(obj, pb.to_edge(res.curve), PolesBefore=int(res.poles_before),
-                   PolesAfter=int(res.poles_after), MaxDeviation=float(res.max_deviation), UsedMethod=str(res.method),
+                   PolesAfter=int(res.poles_after), RemovedCount=int(res.poles_before - res.poles_after),
+                   MaxDeviation=float(res.max_deviation), UsedMethod=str(res.method),
                    SourceConversion=src.conversion.describe())

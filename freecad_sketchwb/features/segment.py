@@ -10,11 +10,14 @@ Properties
 ----------
 Source
     The curve (any source :func:`.sources.resolve_curve` accepts).
-Method, Threshold
-    The proposal rule (:func:`sketchwb_core.segmentation.segment`: ``multiscale``, the
-    turning excess in half turns, default 40 degrees = 0.222; ``thesis``, the
-    threshold ``tr`` on the normalised distance graph); ``Threshold < 0`` is
-    the method's own default.
+Method, CornerAngle, Threshold
+    The proposal rule (:func:`sketchwb_core.segmentation.segment`): ``multiscale``
+    proposes the points whose turning excess is at least ``CornerAngle``
+    (degrees, ``0 .. 180``, default 40); ``thesis`` thresholds the normalised
+    distance graph at ``Threshold`` (``tr``; ``Threshold < 0`` is the thesis's
+    own value for the curve).  The property the other method uses is hidden.
+    Documents that stored the multiscale threshold in ``Threshold`` as a
+    fraction of a half turn (0.222) open with it in ``CornerAngle`` (40).
 AcceptedParameters
     The split parameters actually applied, in the source curve's domain: the
     user's edited list (points removed from the proposal, or added).  A
@@ -42,12 +45,49 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
-from .base import add_enum_property, add_property, display_points, link_value, new_feature, normalise_links
+from .base import add_enum_property, add_property, display_points, link_value, new_feature, normalise_links, set_hidden
 
 __all__ = ["make_segment", "SegmentFeature", "SegmentSession", "plane_curve", "segment_curve", "split_shape",
-           "METHODS"]
+           "METHODS", "MAX_CORNER_ANGLE", "default_corner_angle", "core_threshold", "shown_threshold"]
 
 METHODS = ("multiscale", "thesis")
+#: Largest corner angle threshold, degrees (a half turn: above it nothing is proposed).
+MAX_CORNER_ANGLE = 180.0
+
+
+def default_corner_angle() -> float:
+    """The multiscale method's default corner angle threshold, degrees (:data:`sketchwb_core.segmentation.CORNER_TURN`)."""
+    from sketchwb_core.segmentation import CORNER_TURN
+
+    return float(CORNER_TURN)
+
+
+def core_threshold(method: str, value: float | None) -> float | None:
+    """The core's threshold for ``value`` in the method's unit: a corner angle in
+    degrees (multiscale, as a fraction of a half turn for the core) or ``tr``
+    (thesis); ``None`` stays ``None`` (the method's default).
+
+    Raises
+    ------
+    CurveError
+        A value that is not a finite number >= 0, a corner angle above 180 degrees.
+    """
+    from sketchwb_core.bspline import CurveError
+    from sketchwb_core.checks import real_number
+
+    if value is None:
+        return None
+    x = real_number(value, "threshold", minimum=0)
+    if _method(method) == "thesis":
+        return x
+    if x > MAX_CORNER_ANGLE:
+        raise CurveError(f"the corner angle threshold is in degrees, 0 to {MAX_CORNER_ANGLE:g}; got {value!r}")
+    return x / 180.0
+
+
+def shown_threshold(method: str, core_value: float) -> float:
+    """The inverse of :func:`core_threshold`: degrees for multiscale, ``tr`` for thesis."""
+    return float(core_value) if _method(method) == "thesis" else 180.0 * float(core_value)
 
 
 def plane_curve(curve):
@@ -68,10 +108,11 @@ def _method(method: str) -> str:
 
 def segment_curve(curve, method: str = "multiscale", threshold: float | None = None):
     """:func:`sketchwb_core.segmentation.segment` on the curve's own plane; the
-    :class:`~sketchwb_core.segmentation.Segmentation` (its ``params`` in ``curve``'s domain)."""
+    :class:`~sketchwb_core.segmentation.Segmentation` (its ``params`` in ``curve``'s domain).
+    ``threshold`` in the method's unit (:func:`core_threshold`: degrees for multiscale)."""
     from sketchwb_core.segmentation import segment
 
-    return segment(plane_curve(curve), _method(method), threshold)
+    return segment(plane_curve(curve), _method(method), core_threshold(method, threshold))
 
 
 def _check_accepted(curve, params: Sequence[float]):
@@ -122,7 +163,9 @@ def make_segment(source: Any, accepted: Sequence[float] | None = None, method: s
         proposal, followed on every recompute (``FollowProposal``).
     method : {"multiscale", "thesis"}
     threshold : float, optional
-        The method's threshold (see the module doc); default the method's own.
+        The method's threshold in its unit: multiscale, the corner angle in
+        degrees (``CornerAngle``, default 40); thesis, ``tr`` (``Threshold``,
+        default the thesis's value for the curve).
 
     Raises
     ------
@@ -130,21 +173,22 @@ def make_segment(source: Any, accepted: Sequence[float] | None = None, method: s
         A source that is not one plane curve, an unknown method, a bad
         threshold or parameters outside the curve.  Nothing is added then.
     """
-    from sketchwb_core.checks import real_number
-
     from .sources import resolve_curve
 
     links = normalise_links(source)
     curve = resolve_curve(links, what="Segment").curve
     m = _method(method)
-    thr = -1.0 if threshold is None else real_number(threshold, "threshold", minimum=0)
-    seg = segment_curve(curve, m, None if threshold is None else thr)
+    core_threshold(m, threshold)
+    seg = segment_curve(curve, m, threshold)
     follow = accepted is None
     params = seg.params if follow else _check_accepted(curve, accepted)
     obj = new_feature(doc, name, SegmentFeature)
     obj.Source = link_value(links)
     obj.Method = m
-    obj.Threshold = thr
+    if m == "multiscale":
+        obj.CornerAngle = default_corner_angle() if threshold is None else float(threshold)
+    else:
+        obj.Threshold = -1.0 if threshold is None else float(threshold)
     obj.AcceptedParameters = [float(x) for x in params]
     obj.FollowProposal = bool(follow)
     return obj
@@ -161,9 +205,12 @@ class SegmentFeature(FeatureProxy):
                      "The plane curve to cut at its feature points")
         add_enum_property(obj, "Method", "Proposal rule: multiscale turning excess, or the thesis's distance graph (4.6)",
                           METHODS, METHODS[0])
+        add_property(obj, "App::PropertyAngle", "CornerAngle", INPUT_GROUP,
+                     "Method multiscale: a corner turns at least this much more than its surroundings "
+                     f"(degrees, 0 to {MAX_CORNER_ANGLE:g})", default_corner_angle())
         add_property(obj, "App::PropertyFloat", "Threshold", INPUT_GROUP,
-                     "Proposal threshold (multiscale: turning excess in half turns; thesis: tr on the "
-                     "normalised distance graph); -1: the method's default", -1.0)
+                     "Method thesis: tr on the normalised distance graph (0 to 1); -1: the thesis's value "
+                     "for the curve", -1.0)
         add_property(obj, "App::PropertyFloatList", "AcceptedParameters", INPUT_GROUP,
                      "Split parameters applied (source curve parameters): the user's edited list")
         add_property(obj, "App::PropertyBool", "FollowProposal", INPUT_GROUP,
@@ -176,14 +223,45 @@ class SegmentFeature(FeatureProxy):
                      read_only=True)
         add_property(obj, "App::PropertyString", "SourceConversion", RESULT_GROUP,
                      "How the source edges became one B-spline", read_only=True)
+        self.show_method_threshold(obj)
+
+    @staticmethod
+    def threshold_of(obj) -> float | None:
+        """The object's threshold in its method's unit (degrees for multiscale); None: the default."""
+        if obj.Method == "thesis":
+            return None if obj.Threshold < 0 else float(obj.Threshold)
+        return float(obj.CornerAngle.getValueAs("deg"))
+
+    def show_method_threshold(self, obj) -> None:
+        """Show the threshold property of the current method, hide the other one."""
+        if "Method" in obj.PropertiesList:
+            set_hidden(obj, "CornerAngle", obj.Method != "multiscale")
+            set_hidden(obj, "Threshold", obj.Method != "thesis")
+
+    def property_changed(self, obj, prop: str) -> None:
+        if prop == "Method":
+            self.show_method_threshold(obj)
+
+    def onDocumentRestored(self, obj) -> None:
+        self._legacy_threshold = "CornerAngle" not in obj.PropertiesList
+        super().onDocumentRestored(obj)
+
+    def restored(self, obj) -> None:
+        """A document without ``CornerAngle`` kept the multiscale threshold in
+        ``Threshold`` as a fraction of a half turn: it moves to ``CornerAngle`` in degrees."""
+        if getattr(self, "_legacy_threshold", False):
+            self._legacy_threshold = False
+            if obj.Method == "multiscale" and obj.Threshold >= 0:
+                obj.CornerAngle = 180.0 * float(obj.Threshold)
+                obj.Threshold = -1.0
+        self.show_method_threshold(obj)
 
     def execute(self, obj) -> None:
         from ..fcbridge import curves as pb
         from .sources import resolve_curve
 
         src = resolve_curve(obj.Source, what="Segment")
-        thr = None if obj.Threshold < 0 else float(obj.Threshold)
-        seg = segment_curve(src.curve, obj.Method, thr)
+        seg = segment_curve(src.curve, obj.Method, self.threshold_of(obj))
         proposed = [float(x) for x in seg.params]
         if obj.FollowProposal:
             if list(obj.AcceptedParameters) != proposed:
@@ -198,9 +276,9 @@ class SegmentFeature(FeatureProxy):
 class SegmentSession:
     """The Segment panel's model: the source curve, proposals per (method, threshold).
 
-    ``propose(method, threshold)`` runs the segmentation (cached); the
-    returned parameters are in the source curve's domain and ``points(u)``
-    gives their 3-D positions.
+    ``propose(method, threshold)`` runs the segmentation (cached; ``threshold``
+    in the method's unit, :func:`core_threshold`); the returned parameters are
+    in the source curve's domain and ``points(u)`` gives their 3-D positions.
     """
 
     def __init__(self, links: Any):
@@ -220,7 +298,7 @@ class SegmentSession:
 
             if len(self._cache) > 256:
                 self._cache.clear()
-            self._cache[key] = segment(self.plane, key[0], key[1])
+            self._cache[key] = segment(self.plane, key[0], core_threshold(key[0], key[1]))
         return self._cache[key]
 
     def points(self, params):

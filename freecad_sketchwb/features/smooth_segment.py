@@ -18,6 +18,20 @@ join conditions (thesis 4.7):
 At an end of the chain (no neighbour) the segment keeps its own end point
 (and derivative).  ``none`` is refused: a smoothed segment must stay joined.
 
+Two modes (``Mode``):
+
+* ``tolerance`` (the default of a new object): the fewest poles, and among
+  them the lowest real level, whose two-sided distance from the original
+  segment is at most ``Tolerance`` (certified), never more poles than the
+  segment has unless ``AllowMorePoles``; when no such level is within the
+  tolerance the segment is kept as it is
+  (:func:`sketchwb_core.segment_tolerance.smooth_segment_to_tolerance`).
+  ``Tolerance`` 0 (or less) means the default,
+  :data:`~sketchwb_core.fit_tolerance.DEFAULT_TOLERANCE_FRACTION` of the
+  segment's bounding diagonal, which :func:`make_smooth_segment` stores;
+* ``level``: the segment at the real ``Level``.  Objects saved before the
+  modes existed open in this mode, computing what they did.
+
 The chain: the edges of ``obj``'s shape ordered end to end
 (:func:`freecad_sketchwb.fcbridge.curves.chain_edges`); when they do not form one
 chain, the selected edge with the edges touching its two ends.  Each edge is
@@ -41,9 +55,11 @@ from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
 from .base import add_enum_property, add_property, display_points, link_value, new_feature, normalise_links
 
 __all__ = ["make_smooth_segment", "SmoothSegmentFeature", "SmoothSegmentSession", "SegmentChain",
-           "segment_chain", "CONTINUITIES", "SELECT_SEGMENT"]
+           "segment_chain", "smooth_chain_to_tolerance", "CONTINUITIES", "MODES", "SELECT_SEGMENT"]
 
 CONTINUITIES = ("C0", "C1")
+#: What ``Mode`` takes: the fewest poles within ``Tolerance``, or the segment at ``Level``.
+MODES = ("tolerance", "level")
 SELECT_SEGMENT = ("select one edge of a Segment result (or of a wire / a shape whose edges meet end to end): "
                   "the segment to smooth")
 
@@ -147,35 +163,77 @@ def _check_continuity(continuity: Any) -> str:
     return key
 
 
-def make_smooth_segment(source: Any, level: float, continuity: str = "C1", doc=None, name: str = "SmoothSegment"):
+def _check_mode(mode: Any, level: Any) -> str:
+    from sketchwb_core.bspline import CurveError
+
+    if mode is None:
+        return "tolerance" if level is None else "level"
+    key = str(mode).strip().lower()
+    if key not in MODES:
+        raise CurveError(f"Smooth segment mode is 'tolerance' or 'level', got {mode!r}")
+    return key
+
+
+def make_smooth_segment(source: Any, level: float | None = None, continuity: str = "C1", doc=None,
+                        name: str = "SmoothSegment", *, mode: str | None = None, tolerance: float | None = None,
+                        allow_more_poles: bool = False):
     """Create a Smooth segment object (not recomputed; call ``doc.recompute()``).
 
     Parameters
     ----------
     source
         ``(obj, "EdgeK")``: one edge of a Segment result or of a chain.
-    level : float
-        Real level in ``[0, n]``, ``n`` the finest level of the segment's
-        refit (checked on recompute).
+    level : float, optional
+        Level mode: real level in ``[0, n]``, ``n`` the finest level of the
+        segment's refit (checked on recompute).
     continuity : {"C0", "C1"}
         Kept at the joins with the neighbours.
+    mode : {"tolerance", "level"}, optional
+        None: ``"level"`` when ``level`` is given, else ``"tolerance"``.
+    tolerance : float, optional
+        Tolerance mode: the largest two-sided distance from the segment, > 0;
+        None: the default from the segment (stored in ``Tolerance``).
+    allow_more_poles : bool
+        Tolerance mode: search levels with more poles than the segment too.
 
     Raises
     ------
     CurveError
-        Bad selection, level or continuity; nothing is added then.
+        Bad selection, mode, level, tolerance or continuity; nothing is added then.
     """
     from sketchwb_core.checks import real_number
+    from sketchwb_core.fit_tolerance import checked_tolerance
+    from sketchwb_core.segment_tolerance import default_segment_tolerance
 
     links = normalise_links(source)
-    segment_chain(links)
-    L = real_number(level, "level", minimum=0)
+    chain = segment_chain(links)
+    md = _check_mode(mode, level)
+    L = 0.0 if level is None else real_number(level, "level", minimum=0)
     cont = _check_continuity(continuity)
+    if tolerance is not None:
+        tol = checked_tolerance(tolerance)
+    else:
+        tol = default_segment_tolerance(chain.segments[chain.index]) if md == "tolerance" else 0.0
     obj = new_feature(doc, name, SmoothSegmentFeature)
     obj.Source = link_value(links)
     obj.Level = L
     obj.Continuity = cont
+    obj.Mode = md
+    obj.Tolerance = float(tol)
+    obj.AllowMorePoles = bool(allow_more_poles)
     return obj
+
+
+def smooth_chain_to_tolerance(chain: SegmentChain, tolerance: float | None, continuity: str,
+                              allow_more_poles: bool = False):
+    """:func:`sketchwb_core.segment_tolerance.smooth_segment_to_tolerance` of the chain's selected segment
+    (``tolerance`` None or <= 0: the default from the segment)."""
+    from sketchwb_core.segment_tolerance import default_segment_tolerance, smooth_segment_to_tolerance
+
+    seg = chain.segments[chain.index]
+    tol = default_segment_tolerance(seg) if tolerance is None or tolerance <= 0 else float(tolerance)
+    return smooth_segment_to_tolerance(list(chain.segments), chain.index, tol, _check_continuity(continuity),
+                                       allow_more_poles)
 
 
 def smooth_in_chain(chain: SegmentChain, level: float, continuity: str):
@@ -199,6 +257,14 @@ class SmoothSegmentFeature(FeatureProxy):
                      "FinestLevel: its refit)", 0.0)
         add_enum_property(obj, "Continuity", "Kept at the joins with the neighbours: C0 points, C1 also derivatives",
                           CONTINUITIES, "C1")
+        # objects saved before the modes existed open in level mode, computing what they did
+        add_enum_property(obj, "Mode", "tolerance: the fewest poles within Tolerance of the segment; level: the "
+                          "segment at Level", MODES, "level")
+        add_property(obj, "App::PropertyLength", "Tolerance", INPUT_GROUP,
+                     "Tolerance mode: largest distance from the original segment (both ways); "
+                     "0: 3 % of the segment's bounding diagonal", 0.0)
+        add_property(obj, "App::PropertyBool", "AllowMorePoles", INPUT_GROUP,
+                     "Tolerance mode: also search levels with more poles than the segment", False)
         add_property(obj, "App::PropertyInteger", "FinestLevel", RESULT_GROUP,
                      "Finest level of the segment's refit", read_only=True)
         add_property(obj, "App::PropertyInteger", "SegmentIndex", RESULT_GROUP,
@@ -208,10 +274,15 @@ class SmoothSegmentFeature(FeatureProxy):
         add_property(obj, "App::PropertyInteger", "PoleCount", RESULT_GROUP, "Poles of the smoothed segment",
                      read_only=True)
         add_property(obj, "App::PropertyLength", "Deviation", RESULT_GROUP,
-                     "Largest distance of the smoothed segment from the original at equal parameters",
-                     read_only=True)
+                     "Largest distance of the smoothed segment from the original (level mode: at equal "
+                     "parameters; tolerance mode: two-sided, a certified upper bound)", read_only=True)
         add_property(obj, "App::PropertyLength", "RefitDeviation", RESULT_GROUP,
                      "Distance of the segment's uniform refit from it (0 when none was needed)", read_only=True)
+        add_property(obj, "App::PropertyFloat", "ResultLevel", RESULT_GROUP,
+                     "Level taken (tolerance mode: the one found; -1: the segment was kept as it is)",
+                     read_only=True)
+        add_property(obj, "App::PropertyInteger", "SourcePoleCount", RESULT_GROUP, "Poles of the original segment",
+                     read_only=True)
 
     def execute(self, obj) -> None:
         import Part
@@ -219,12 +290,24 @@ class SmoothSegmentFeature(FeatureProxy):
         from ..fcbridge import curves as pb
 
         chain = segment_chain(obj.Source)
+        seg = chain.segments[chain.index]
+        if obj.Mode == "tolerance":
+            tr = smooth_chain_to_tolerance(chain, float(getattr(obj.Tolerance, "Value", obj.Tolerance)),
+                                           obj.Continuity, bool(obj.AllowMorePoles))
+            edges = [pb.to_edge(s) for s in tr.segments]
+            refit = tr.smoothing.refit_deviation if tr.smoothing is not None else 0.0
+            self.store(obj, Part.Wire(edges) if len(edges) > 1 else edges[0], FinestLevel=int(tr.finest_level),
+                       SegmentIndex=int(tr.index), SegmentCount=len(tr.segments), PoleCount=int(tr.n_poles),
+                       Deviation=float(tr.deviation), RefitDeviation=float(refit),
+                       ResultLevel=-1.0 if tr.kept else float(tr.level), SourcePoleCount=int(seg.n_poles))
+            return
         res = smooth_in_chain(chain, obj.Level, obj.Continuity)
         edges = [pb.to_edge(s) for s in res.segments]
         self.store(obj, Part.Wire(edges) if len(edges) > 1 else edges[0], FinestLevel=int(res.finest_level),
                    SegmentIndex=int(res.index), SegmentCount=len(res.segments),
                    PoleCount=int(res.segments[res.index].n_poles), Deviation=float(res.deviation),
-                   RefitDeviation=float(res.refit_deviation))
+                   RefitDeviation=float(res.refit_deviation), ResultLevel=float(res.level),
+                   SourcePoleCount=int(seg.n_poles))
 
 
 class SmoothSegmentSession:
@@ -265,6 +348,23 @@ class SmoothSegmentSession:
     def smooth(self, level: float, continuity: str):
         """Exactly what the object computes: the :class:`~sketchwb_core.splitting.SegmentSmoothing`."""
         return smooth_in_chain(self.chain, level, _check_continuity(continuity))
+
+    @property
+    def default_tolerance(self) -> float:
+        """The tolerance mode's default for this segment."""
+        from sketchwb_core.segment_tolerance import default_segment_tolerance
+
+        return default_segment_tolerance(self.segment)
+
+    def to_tolerance(self, tolerance: float | None, continuity: str, allow_more_poles: bool = False):
+        """Exactly what the object computes in tolerance mode: the
+        :class:`~sketchwb_core.segment_tolerance.SegmentTolerance` (the search's refit is built once)."""
+        from sketchwb_core.segment_tolerance import SegmentToleranceSearch
+
+        if getattr(self, "_search", None) is None:
+            self._search = SegmentToleranceSearch(list(self.chain.segments), self.chain.index)
+        tol = self.default_tolerance if tolerance is None or tolerance <= 0 else float(tolerance)
+        return self._search.search(tol, _check_continuity(continuity), allow_more_poles)
 
     def points_of(self, curve, u=None):
         """Display points ``(n, 3)`` of ``curve`` at ``u`` (default: the preview's samples)."""

@@ -9,7 +9,7 @@ sketch edges, Draft BSplines, whole wires, vertices for Fit) and is inactive
 without a document or a selection; a selection it cannot take is explained in
 the report view.  Commands that change the document open a task panel whose OK
 commits one ``make_x(...)`` call through ``Gui.doCommand`` in one undo
-transaction; Info only prints, Curvature comb only shows.
+transaction; Info only prints.
 
 :data:`COMMANDS` is the toolbar and menu, in order; :func:`register_commands`
 adds every one to FreeCAD (``InitGui.py`` calls it when the workbench is first
@@ -36,6 +36,7 @@ __all__ = [
     "SegmentCommand",
     "SmoothSegmentCommand",
     "RemoveKnotsCommand",
+    "ReplaceEdgeCommand",
     "InfoCommand",
     "SketchStrokeCommand",
     "CurvatureCombCommand",
@@ -143,8 +144,9 @@ class SmoothCommand(PanelCommand):
     NAME = "Sketchwb_Smooth"
     ICON = "smooth"
     MENU = "Smooth"
-    TOOLTIP = ("Smooth the selected curve at a real multiresolution level, keeping nothing, "
-               "the end points (C0) or also the end tangents (C1); live preview")
+    TOOLTIP = ("Smooth the selected curve to a tolerance (the fewest poles within it) or at a real multiresolution "
+               "level; ends none, C0, C1, C2, G1 or G2, or matched to the edge meeting them; a closed curve with a "
+               "smooth seam becomes periodic; live preview")
     SELECT = SELECT_CURVE
 
     def panel(self, links):
@@ -203,7 +205,8 @@ class InfoCommand(SelectionCommand):
     NAME = "Sketchwb_Info"
     ICON = "info"
     MENU = "Info"
-    TOOLTIP = "Print poles, knots, degree and the deviation from the source of the selected curves"
+    TOOLTIP = ("Print poles, knots, degree, the fairness numbers (curvature extrema, inflections, curvature / radius "
+               "range, knot jumps, G0/G1/G2 gaps at joins) and the deviation from the source of the selected curves")
     SELECT = "select edges or sketchwb results"
 
     def run(self, links) -> None:
@@ -268,7 +271,8 @@ class CurvatureCombCommand(PanelCommand):
     NAME = "Sketchwb_CurvatureComb"
     ICON = "curvature_comb"
     MENU = "Curvature comb"
-    TOOLTIP = "Show a curvature comb (scale and density adjustable) and a curvature plot for the selected edges"
+    TOOLTIP = ("Curvature comb of the selected edges (scale and density adjustable, curvature numbers and plot); "
+               "OK keeps it as a document object that follows the edges")
     SELECT = "select edges, a sketch or a wire"
     CLEAR_SELECTION = True
 
@@ -278,6 +282,41 @@ class CurvatureCombCommand(PanelCommand):
         return CombPanel(links)
 
 
+class ImportStrokesCommand(SketchwbCommand):
+    """A stroke or point file into the document, one object a stroke (:mod:`.import_command`)."""
+
+    NAME = "Sketchwb_ImportStrokes"
+    ICON = "import_strokes"
+    MENU = "Import strokes"
+    TOOLTIP = ("Import pen strokes or points (CSV, JSON, JSON lines, StrokeStrip .scap) as polylines, "
+               "one object a stroke, for Fit and Segment")
+
+    def IsActive(self) -> bool:
+        return True
+
+    def Activated(self) -> None:
+        from .import_command import choose_and_import
+
+        choose_and_import()
+
+
+class ReplaceEdgeCommand(SelectionCommand):
+    """A Smooth / Remove knots result put back into its solid as a new feature
+    (:mod:`.replace_edge_command`): no panel, one undo transaction."""
+
+    NAME = "Sketchwb_ReplaceEdge"
+    ICON = "replace_edge"
+    MENU = "Replace edge"
+    TOOLTIP = ("Put the selected Smooth / Remove knots result back into its solid as a new Part feature: "
+               "its source edge on the new curve, the faces on their surfaces, checked valid; the source is kept")
+    SELECT = "select a Smooth or Remove knots result made from one edge of a solid"
+
+    def run(self, links) -> None:
+        from .replace_edge_command import replace_selected
+
+        replace_selected(links, self.MENU, self.SELECT)
+
+
 #: The workbench's commands in toolbar and menu order.
 COMMANDS = (
     FitCommand,
@@ -285,9 +324,11 @@ COMMANDS = (
     SegmentCommand,
     SmoothSegmentCommand,
     RemoveKnotsCommand,
+    ReplaceEdgeCommand,
     InfoCommand,
     SketchStrokeCommand,
     CurvatureCombCommand,
+    ImportStrokesCommand,
 )
 #: Their FreeCAD names, in the same order.
 COMMAND_NAMES = tuple(cmd.NAME for cmd in COMMANDS)

@@ -1,10 +1,12 @@
 """Curvature comb overlay: teeth along the normal, scaled by curvature, in the 3D view.
 
 :func:`edge_combs` is headless (Part edges -> :class:`sketchwb_core.curvature.Comb` in
-global coordinates, through the exact Part bridge); :class:`CombOverlay` draws
+global coordinates, through the exact Part bridge; the default scale is
+:func:`sketchwb_core.fairness.robust_comb_scale`); :class:`CombOverlay` draws
 combs as a Coin sub-graph that is not part of the document (like
 :mod:`.preview`): one line per tooth and the envelope through the tooth tips,
-unpickable, removed when its panel closes.
+unpickable, removed when its panel closes.  The comb that stays in the document
+is the Curvature comb object, :mod:`freecad_sketchwb.features.comb`.
 """
 
 from __future__ import annotations
@@ -23,18 +25,19 @@ ENVELOPE_COLOR = (0.85, 0.1, 0.45)
 
 def edge_curves(edges: Sequence) -> list:
     """Core curves (3-D poles, global coordinates) of Part edges, converted exactly
-    where OCC's data allows (:func:`freecad_sketchwb.fcbridge.curves.convert_edge`)."""
-    from freecad_sketchwb.fcbridge import curves as pb
+    where OCC's data allows (:func:`freecad_sketchwb.features.comb.edge_curves`)."""
+    from freecad_sketchwb.features.comb import edge_curves as curves_of
 
-    return [pb.convert_edge(e, dim=3).curve for e in edges]
+    return curves_of(edges)
 
 
 def edge_combs(edges: Sequence, n_teeth: int = 200, scale: float | None = None) -> list:
-    """Combs of Part edges; ``scale=None``: :func:`sketchwb_core.curvature.auto_scale` over all of them."""
-    from sketchwb_core.curvature import auto_scale, comb
+    """Combs of Part edges; ``scale=None``: :func:`sketchwb_core.fairness.robust_comb_scale` over all of them."""
+    from sketchwb_core.curvature import comb
+    from sketchwb_core.fairness import robust_comb_scale
 
     curves = edge_curves(edges)
-    s = auto_scale(curves) if scale is None else float(scale)
+    s = robust_comb_scale(curves) if scale is None else float(scale)
     return [comb(c, n_teeth, s) for c in curves]
 
 

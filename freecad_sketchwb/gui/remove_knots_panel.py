@@ -268,7 +268,8 @@ class RemoveKnotsTaskPanel(PreviewPanel):
     def commands(self) -> list[str]:
         mode, count, tol, method, cont = self.settings()
         if self.edit_object is not None:
-            return self.edit_commands(Mode=mode, Count=count, Tolerance=tol, Method=method, Continuity=cont)
+            amount = {"Count": count} if mode == "count" else {"Tolerance": tol}
+            return self.edit_commands(Mode=mode, Method=method, Continuity=cont, **amount)
         amount = f"count={count!r}" if mode == "count" else f"tolerance={tol!r}"
         return self.make_commands("remove_knots", "make_remove_knots",
                                   f"{amount}, method={method!r}, continuity={cont!r}")

@@ -3,8 +3,9 @@ or remove each, the threshold changed live.
 
 The source curve is resolved once when the panel opens
 (:class:`~freecad_sketchwb.features.segment.SegmentSession`).  Every change of
-the threshold (slider or spin box, both over ``0 .. 1``: the multiscale
-turning excess in half turns, or the thesis's ``tr``) or of the method re-runs
+the threshold (slider and spin box in the method's unit: the multiscale corner
+angle in degrees, ``0 .. 180``, as the object's ``CornerAngle``; the thesis's
+``tr``, ``0 .. 1``) or of the method re-runs
 the segmentation and rebuilds the list; points the user unchecked stay
 unchecked when a new proposal has a point within :data:`MATCH_FRACTION` of the
 parameter range of them.  Checking and unchecking only redraws the preview:
@@ -28,7 +29,7 @@ shown at once (kept per method and threshold), and an OK pressed while one is
 computed commits once it is there.
 
 OK commits ``make_segment(source, accepted=[...], method, threshold)`` (edit
-mode: the object's Method, Threshold and AcceptedParameters) as one undo
+mode: the object's Method, CornerAngle or Threshold and AcceptedParameters) as one undo
 step; Cancel leaves the document untouched.
 """
 
@@ -45,8 +46,10 @@ from .preview import SceneOverlay, add_layer, set_coordinates, set_lines, set_po
 
 __all__ = ["SegmentTaskPanel", "SegmentPreview", "draw_on_top", "SLIDER_STEPS", "MATCH_FRACTION", "PICK_PIXELS"]
 
-#: Threshold slider positions over 0 .. 1.
+#: Threshold slider positions over 0 .. 1 (thesis ``tr``).
 SLIDER_STEPS = 1000
+#: Per method: (largest value, slider positions per unit, spin decimals, spin step).
+THRESHOLD_SCALES = {"multiscale": (180.0, 10, 1, 1.0), "thesis": (1.0, SLIDER_STEPS, 3, 0.01)}
 #: A new proposal's point inherits the user's "removed" mark within this fraction of the range.
 MATCH_FRACTION = 0.01
 #: Display samples of the segments preview.
@@ -204,13 +207,13 @@ class SegmentTaskPanel(PreviewPanel):
         self.preview = SegmentPreview(ring_radius=self.session.ring_radius(RING_FRACTION), plane=self.session.basis())
         self._pick_cb = None
         try:
-            self._build(method, threshold, accepted)
+            self._build(method, threshold, accepted, edit_object)
             self._install_pick()
         except BaseException:
             self.abandon()
             raise
 
-    def _build(self, method, threshold, accepted) -> None:
+    def _build(self, method, threshold, accepted, edit_object=None) -> None:
         from freecad_sketchwb.features.segment import METHODS
 
         s = self.session
@@ -239,6 +242,12 @@ class SegmentTaskPanel(PreviewPanel):
             spin_step=0.01, page_step=50, on_change=self.refresh)
         self.slider, self.spin = self.threshold_control.slider, self.threshold_control.spin
         self.threshold_label = add_label(self.layout)
+        select_text(self.method_combo, method, METHODS[0])
+        self._scale_threshold()
+        if threshold is None and edit_object is not None and self.method == edit_object.Method:
+            from freecad_sketchwb.features.segment import SegmentFeature
+
+            threshold = SegmentFeature.threshold_of(edit_object)
 
         self.layout.addWidget(QtGui.QLabel("Split points (uncheck to remove):"))
         self.list = QtGui.QListWidget()
@@ -274,7 +283,6 @@ class SegmentTaskPanel(PreviewPanel):
         self.result_label = add_label(self.layout)
         self.finish_layout()
 
-        select_text(self.method_combo, method, METHODS[0])
         if threshold is not None:
             self.threshold_control.set_value(float(threshold))
         self.method_combo.currentIndexChanged.connect(self._on_method)
@@ -297,8 +305,25 @@ class SegmentTaskPanel(PreviewPanel):
         return self.threshold_control.value
 
     def default_threshold(self) -> float:
-        """The method's default threshold (computes the default proposal; in the GUI thread)."""
-        return float(self._propose(self.method, None).threshold)
+        """The method's default threshold in its unit (computes the default proposal; in the GUI thread)."""
+        from freecad_sketchwb.features.segment import shown_threshold
+
+        return shown_threshold(self.method, self._propose(self.method, None).threshold)
+
+    def _scale_threshold(self) -> None:
+        """Slider and spin box over the current method's range, in its unit."""
+        c = self.threshold_control
+        maximum, steps, decimals, step = THRESHOLD_SCALES[self.method]
+        if (c.maximum, c.steps) == (maximum, steps):
+            return
+        c.maximum, c.steps = maximum, steps
+        c._syncing = True
+        self.spin.setDecimals(decimals)
+        self.spin.setSingleStep(step)
+        self.spin.setRange(0.0, maximum)
+        self.spin.setSuffix(" deg" if self.method == "multiscale" else "")
+        self.slider.setRange(0, int(round(maximum * steps)))
+        c._syncing = False
 
     def _propose(self, method: str, threshold):
         key = (method, threshold)
@@ -310,9 +335,12 @@ class SegmentTaskPanel(PreviewPanel):
 
     def _request_default(self) -> None:
         """Move the threshold to the method's default once the worker has it, then propose."""
+        from freecad_sketchwb.features.segment import shown_threshold
+
         method = self.method
+        self._scale_threshold()
         if (method, None) in self._proposals:
-            self.set_threshold(float(self._proposals[(method, None)].threshold))
+            self.set_threshold(shown_threshold(method, self._proposals[(method, None)].threshold))
             return
         self.result_label.setText("computing the default threshold...")
         self.list.setEnabled(False)
@@ -325,8 +353,10 @@ class SegmentTaskPanel(PreviewPanel):
         if err is not None:
             self._refused(key, err)
             return
+        from freecad_sketchwb.features.segment import shown_threshold
+
         self._proposals[key] = seg
-        self.set_threshold(float(seg.threshold))
+        self.set_threshold(shown_threshold(key[0], seg.threshold))
 
     def set_threshold(self, value: float) -> None:
         """Move the slider and spin box to ``value``; the proposal follows."""
@@ -439,8 +469,10 @@ class SegmentTaskPanel(PreviewPanel):
             self.list.addItem(item)
         self._syncing = False
         if seg.method == "multiscale":
-            self.threshold_label.setText(f"turning excess {self.threshold * 180:.1f} degrees "
-                                         f"(default {40:.0f})")
+            from freecad_sketchwb.features.segment import default_corner_angle
+
+            self.threshold_label.setText(f"corner angle {self.threshold:.1f} degrees: a corner turns that much more "
+                                         f"than its surroundings (default {default_corner_angle():g})")
         else:
             self.threshold_label.setText(f"tr on the normalised distance graph; baseline level {seg.baseline_level}, "
                                          f"{seg.curvature_changes} curvature sign changes")
@@ -577,5 +609,6 @@ class SegmentTaskPanel(PreviewPanel):
         acc = [float(x) for x in self.accepted]
         m, thr = self.method, self.threshold
         if self.edit_object is not None:
-            return self.edit_commands(Method=m, Threshold=thr, FollowProposal=False, AcceptedParameters=acc)
+            setting = {"CornerAngle": thr} if m == "multiscale" else {"Threshold": thr}
+            return self.edit_commands(Method=m, FollowProposal=False, AcceptedParameters=acc, **setting)
         return self.make_commands("segment", "make_segment", f"accepted={acc!r}, method={m!r}, threshold={thr!r}")

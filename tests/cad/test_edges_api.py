@@ -112,7 +112,7 @@ def test_levels_negative_count_down_from_the_finest_and_bad_levels_are_refused()
     with pytest.raises(CurveError, match="level must be a number"):
         edges.smooth_edge(e, "coarse")
     with pytest.raises(CurveError, match="continuity must be one of"):
-        edges.smooth_edge(e, 2, "G1")
+        edges.smooth_edge(e, 2, "G3")
 
 
 def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
@@ -120,10 +120,12 @@ def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
     tol = 0.05
     res = smooth_to_tolerance(c, tol, "C1")
     mr = Multiresolution.of_curve(c).multires
-    u = np.linspace(*c.domain, 30001)
+    from scipy.spatial import cKDTree
 
-    def dist(L):  # parametric distance, independent grid
-        return np.linalg.norm(mr.curve(L, "C1")(u) - c(u), axis=1).max()
+    def dist(L):  # two-sided distance, brute force on dense samples
+        A = mr.curve(L, "C1")(np.linspace(*c.domain, 20001))
+        B = c(np.linspace(*c.domain, 20001))
+        return max(cKDTree(B).query(A)[0].max(), cKDTree(A).query(B)[0].max())
 
     assert res.deviation <= tol and dist(res.level) <= tol * 1.001
     # a little coarser is out of tolerance (the search stops within 2**-6 of a level)

@@ -455,7 +455,7 @@ X50 = pen_stroke(50)
         (lambda: tremor_filter(fit_stroke(X50), 99), r"filter strength must be a finite number in \[0, 3\]"),
         (lambda: tremor_filter(X50), "takes a StrokeFit"),
         (lambda: smooth(nonuniform(20), float("inf")), "level must be a finite number"),
-        (lambda: smooth(nonuniform(20), 1, "G2"), "continuity must be one of"),
+        (lambda: smooth(nonuniform(20), 1, "G3"), "continuity must be one of"),
         (lambda: smooth("curve", 1), "smoothing takes a BSplineCurve"),
         (lambda: smooth_to_tolerance(nonuniform(20), float("inf")), "tolerance must be a finite number"),
         (lambda: smooth_to_tolerance(nonuniform(20), 1.0, level=float("nan")), "level must be a finite number"),

@@ -62,8 +62,10 @@ def test_constraint_needs_enough_poles():
     mr = Multiresolution.from_curve(fine_curve(n=4))
     with pytest.raises(CurveError, match="C2 fixes 3 poles"):
         mr.poles(1, "C2")
-    with pytest.raises(CurveError, match="continuity"):
-        mr.poles(1, "G1")
+    with pytest.raises(CurveError, match="G2 fixes 3 poles"):
+        mr.poles(1, "G2")
+    with pytest.raises(CurveError, match="continuity must be one of none, C0, C1, C2, G1, G2"):
+        mr.poles(1, "G3")
 
 
 @pytest.mark.parametrize("cont", ["none", "C0", "C1"])

@@ -283,3 +283,55 @@ def test_rectangle_stopped_short_of_its_start_is_closed_by_its_lines():
     check_satisfied(sk)
     # an open polyline whose end lines do not meet near its ends stays open
     assert not sketch_stroke(polyline([[0, 0], [200, 0], [200, 100], [40, 100]], seed=15)).closed
+
+
+def two_arc_check(seed: int, n1: int = 14, n2: int = 30) -> np.ndarray:
+    """A fast check mark of two arcs meeting at a sharp tip (screen pixels, rounded like a mouse's):
+    a short arm on a radius of 28, a long one on a radius of 85, jitter 0.6."""
+    rng = np.random.default_rng(seed)
+    a = np.linspace(1.45 * math.pi, 2.0 * math.pi, n1)
+    A = np.array([84.0, 218.0]) + 28.0 * np.c_[np.cos(a), np.sin(a)]
+    b = np.linspace(math.pi, 1.45 * math.pi, n2)
+    B = np.array([197.0, 218.0]) + 85.0 * np.c_[np.cos(b), np.sin(b)]
+    return np.round(np.r_[A, B[1:]] + rng.normal(0, 0.6, (n1 + n2 - 1, 2)))
+
+
+def _arcs_are_arcs(sk) -> None:
+    """Each arc's sweep is signed as its direction says and below a full turn."""
+    for p in sk.primitives:
+        if isinstance(p, Arc):
+            assert (p.sweep > 0) == p.ccw and 0 < abs(p.sweep) < 2 * math.pi
+            assert p.radius > 0
+
+
+def test_joined_arcs_stay_on_their_samples():
+    """The adjustment moves a join along an arc only as far as its samples allow: every sample
+    away from the tip (farther than 25 px) lies within 3 tolerances of the sketch's primitives
+    (distances to each primitive itself, its sweep included)."""
+    for seed in range(40):
+        X = two_arc_check(seed)
+        sk = sketch_stroke(X)
+        _arcs_are_arcs(sk)
+        D = np.min([p.distances(X) for p in sk.primitives], axis=0)
+        far = np.hypot(*(X - X[13]).T) > 25.0
+        assert float(D[far].max()) <= 3.0 * sk.tolerance, (seed, sk.counts())
+
+
+def test_real_checks_and_vs_stay_on_their_samples(shared_data):
+    """Held-out subjects' check and v strokes (often drawn with curved arms, so arcs): the
+    primitives follow the samples away from the corner and the pen's end ticks (farther than 0.1
+    of the diagonal from the tip and from the two end samples), within 3 tolerances."""
+    path = shared_data / "strokes" / "dollar1-s02-s05.jsonl"
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    rows = [r for r in rows if r["subject"] in ("s04", "s05") and r["class"] in ("check", "v")][::2]
+    assert len(rows) >= 50
+    for r in rows:
+        P = np.asarray(r["points"], float)
+        X = P[:, :2]
+        sk = sketch_stroke(X, P[:, 2])
+        _arcs_are_arcs(sk)
+        tip = int(np.argmax(X[:, 1]))  # screen y grows downwards: the tip is the lowest sample
+        diag = float(np.hypot(*np.ptp(X, axis=0)))
+        far = np.min([np.hypot(*(X - X[k]).T) for k in (0, tip, -1)], axis=0) > 0.1 * diag
+        D = np.min([p.distances(X) for p in sk.primitives], axis=0)
+        assert float(D[far].max()) <= 3.0 * sk.tolerance, (r["subject"], r["speed"], r["rep"], sk.counts())

@@ -137,18 +137,22 @@ def test_negative_levels_count_down_from_the_finest():
 
 
 def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
+    from oracles import polyline_hausdorff
+
     c = nonuniform_curve(3, seed=2)
     tol = 0.05 * np.ptp(c.poles, axis=0).max()
     res = smooth_to_tolerance(c, tol, "C1", allow_more_poles=True)  # the capped level 3 is out of tol
     mr = Multiresolution.of_curve(c).multires
-    u = np.linspace(*c.domain, 30001)
 
-    def dist(L):  # parametric distance, an independent grid
-        return np.linalg.norm(mr.curve(L, "C1")(u) - c(u), axis=1).max()
+    def dist(L):  # two-sided distance, brute force on dense polylines
+        return polyline_hausdorff(mr.curve(L, "C1"), c)
 
-    assert res.deviation <= tol and dist(res.level) <= tol * 1.001
-    # a little coarser is out of tolerance (the search stops within 2**-SEARCH_BISECTIONS of a level)
-    assert res.level == 0 or dist(max(0.0, res.level - 2.0 ** -(SEARCH_BISECTIONS - 1))) > tol
+    assert res.deviation <= tol and dist(res.level) <= tol * (1 + 1e-6)
+    # a little coarser is out of tolerance (the search stops within 2**-SEARCH_BISECTIONS of a level),
+    # and so is the coarser integer level, which has fewer poles
+    k = int(np.ceil(res.level))
+    assert res.curve.n_poles == 2**k + 3
+    assert dist(max(0.0, res.level - 2.0 ** -(SEARCH_BISECTIONS - 1))) > tol and dist(k - 1) > tol
     # the reported deviation is certified from above, within 0.1 % (dense samples: from below)
     est = estimate_hausdorff_distance(res.curve, c)
     assert est * (1 - 1e-12) <= res.deviation <= est * (1 + 2e-3)
@@ -160,7 +164,7 @@ def test_smooth_to_tolerance_takes_the_smoothest_level_within_it():
         smooth_to_tolerance(c, -1)
     with pytest.raises(CurveError, match="tolerance must be a finite number, got nan"):
         smooth_to_tolerance(c, float("nan"))
-    with pytest.raises(CurveError, match="keeps the end points"):
+    with pytest.raises(CurveError, match="keeps the end points: use continuity C0, C1, C2, G1 or G2"):
         smooth_to_tolerance(c, tol, "none")
     with pytest.raises(CurveError, match="cannot be refitted onto a uniform level within the tolerance"):
         smooth_to_tolerance(nonuniform_curve(2, seed=2), 1e-12, "C1")

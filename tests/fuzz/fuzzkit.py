@@ -1187,6 +1187,8 @@ def command_lines(draw: Any, cmd: str | None = None, inputs: Sequence[str] | Non
             opts += ["--method", draw(st.sampled_from(["multiscale", "thesis", "bogus"]))]
         if draw(st.booleans()):
             opts += ["--threshold", draw(option_text(["0.1", "0.3", "0.9"]))]
+        if draw(st.booleans()):
+            opts += ["--angle", draw(option_text(["10", "40", "90", "190"]))]
         if not jsonl and draw(st.integers(0, 5)) == 0:
             spec["plot"] = draw(st.sampled_from(["new", "missing_folder", "folder", "unknown_ext"]))
         spec["output"] = None

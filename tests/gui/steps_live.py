@@ -254,11 +254,12 @@ def step_live_smooth_1027(t):
             f"OK while the model is built (pending: {early}): the panel waits, saying {busy_text!r}")
     t.wait_until(lambda: panel.closed, "1027 poles: OK committed once the model was there")
     new = [o for o in doc.Objects if o.Name not in before[0]]
-    from freecad_sketchwb.gui.smooth_panel import default_level
+    from sketchwb_core.smoothing import default_tolerance
 
-    t.check(len(new) == 1 and new[0].isValid() and new[0].Level == default_level(1027, 10),
-            f"OK while the model was built (pending: {early}): one Smooth at the default level "
-            f"({[(o.Name, getattr(o, 'Level', None)) for o in new]})")
+    tol = default_tolerance(_curve_1027())
+    t.check(len(new) == 1 and new[0].isValid() and new[0].Mode == "tolerance" and float(new[0].Tolerance) == tol,
+            f"OK while the model was built (pending: {early}): one Smooth at the default tolerance {tol:g} mm "
+            f"({[(o.Name, getattr(o, 'Mode', None), float(getattr(o, 'Tolerance', 0))) for o in new]})")
     after = t.doc_state(doc)
     t.check(after[2] == before[2] + 1, "one undo step")
     doc.undo()
@@ -331,6 +332,9 @@ def step_live_fit(t):
                "busy bar while the first fit computes", settle=False)
     t0 = time.perf_counter()
     t.check(t.wait_until(lambda: panel.idle, "Fit: first fit shown"), "Fit: the first fit arrives")
+    mode = t.widget(QtGui.QComboBox, "sketchwbFitMode")
+    t.user("sketchwbFitMode = level", mode.setCurrentIndex, mode.findText("level"))
+    t.check(t.wait_until(lambda: panel.idle, "Fit: level mode fit shown"), "Fit: the level mode fit arrives")
     text = t.widget(QtGui.QLabel, "sketchwbFitResult").text()
     t.check(f"{n} points -> {2 ** auto + 3} poles (level {auto})" in text,
             f"Fit: automatic level {auto} ({2 ** auto + 3} poles): {text!r}")
@@ -342,7 +346,7 @@ def step_live_fit(t):
         t.set(spin, L)
     t.check(t.wait_until(lambda: panel.idle, "Fit: fit of the last level"), "Fit: settled after three changes")
     text = t.widget(QtGui.QLabel, "sketchwbFitResult").text()
-    t.check(f"-> {2 ** 8 + 3} poles (level 8)" in text and panel.shown_key == (8, False, None),
+    t.check(f"-> {2 ** 8 + 3} poles (level 8)" in text and panel.shown_key == ("level", None, 3, 8, False, None),
             f"Fit: the last of three quick changes is shown: {text!r}")
     t.say(f"measured: live Fit, three level changes in a row: the last one's fit shown "
           f"{(time.perf_counter() - t0) * 1e3:.0f} ms after the first change (worker {panel.fit_ms:.0f} ms)")

@@ -395,18 +395,22 @@ def step_curvature_comb(t):
     import numpy as np
 
     n_edges = len(sk.Shape.Edges)
-    # the default: the 95th percentile of the tooth lengths (teeth equally spaced in arc length, all edges)
-    # is 1/5 of the selection's bounding-box diagonal (OCC's optimal box of the sketch's shape)
+    # the default: over the curved teeth (equally spaced in arc length, all edges), the smaller of the
+    # 90th-percentile tooth and 5 x the median tooth is 1/5 of the selection's bounding-box diagonal
+    # (OCC's optimal box of the sketch's shape)
     lengths = np.concatenate([np.linalg.norm(c.tips - c.base, axis=1) for c in p.combs])
     steps = np.concatenate([np.full(len(c.base), c.arc_length[-1] / len(c.base)) for c in p.combs])
-    o = np.argsort(lengths)
-    q95 = lengths[o][np.searchsorted(np.cumsum(steps[o]), 0.95 * steps.sum())]
     bb = sk.Shape.optimalBoundingBox() if hasattr(sk.Shape, "optimalBoundingBox") else sk.Shape.BoundBox
     diag = bb.DiagonalLength
-    t.check(abs(q95 / (0.2 * diag) - 1) < 0.05, f"default comb: 95th-percentile tooth {q95:.3g} mm = 1/5 of the "
-            f"diagonal {diag:.3g} mm ({q95 / diag:.1%})")
-    t.say(f"measured: default comb longest tooth {lengths.max():.3g} mm, 95th percentile {q95:.3g} mm, "
-          f"selection diagonal {diag:.3g} mm")
+    curved = lengths > 1e-9 * diag
+    o = np.argsort(lengths[curved])
+    cw = np.cumsum(steps[curved][o])
+    q90, q50 = (lengths[curved][o][np.searchsorted(cw, q * cw[-1])] for q in (0.9, 0.5))
+    ref = min(q90, 5 * q50)
+    t.check(abs(ref / (0.2 * diag) - 1) < 0.05, f"default comb: reference tooth min(q90 {q90:.3g}, 5 x median "
+            f"{q50:.3g}) mm = 1/5 of the diagonal {diag:.3g} mm ({ref / diag:.1%})")
+    t.say(f"measured: default comb longest tooth {lengths.max():.3g} mm, 90th percentile {q90:.3g} mm, median "
+          f"{q50:.3g} mm, selection diagonal {diag:.3g} mm")
     info = t.widget(QtGui.QLabel, "sketchwbCombInfo").text()
     t.check("20%" in info and "mm\u00b2" not in info, f"the comb panel states the scale in words ({info!r})")
     t.check(p.overlay.n_teeth == 100 * n_edges, f"100 teeth per edge ({p.overlay.n_teeth} for {n_edges} edges)")
@@ -432,14 +436,9 @@ def step_curvature_comb(t):
     restore_width(t, old)
     with open(os.path.join(os.environ.get("SKETCHWB_SCREENSHOTS", "/tmp"), "sketch_07_plot.png"), "wb") as f:
         f.write(p.plot_png)
-    ok, _cancel = t.task_buttons()
-    box = [b for b in Gui.getMainWindow().findChildren(QtGui.QDialogButtonBox) if b.isVisible()
-           and b.button(QtGui.QDialogButtonBox.Close) is not None]
-    if box:
-        box[0].button(QtGui.QDialogButtonBox.Close).click()
-        t.process(5)
-    t.check(not Gui.Control.activeDialog(), "Close ended the comb panel")
-    t.check(t.doc_state(doc) == before, "the comb changed nothing in the document")
+    t.click("cancel")
+    t.check(not Gui.Control.activeDialog(), "Cancel ended the comb panel")
+    t.check(t.doc_state(doc) == before, "Cancel: the comb left nothing in the document")
 
 
 def step_sketch_joined_strokes(t):

@@ -163,9 +163,9 @@ def step_wb_segment_live(t):
     Gui.Selection.clearSelection()
     panel = _panel(t, "SegmentTaskPanel")
     slider, spin, lst, method = _segment_widgets(t)
-    t.check(abs(spin.value() - 40 / 180) < 1e-3, f"default threshold 40 degrees ({spin.value():.3f})")
+    t.check(abs(spin.value() - 40) < 1e-9, f"default threshold 40 degrees ({spin.value():.1f})")
     with t.offloop():
-        want = segment(CTX["curve"], "multiscale", round(spin.value(), 6)).params
+        want = segment(CTX["curve"], "multiscale", round(spin.value(), 6) / 180).params
     t.check(lst.count() == len(want) == 2, f"list shows the 2 proposed corners ({lst.count()})")
     t.check(panel.preview.n_accepted == 2 and panel.preview.n_removed == 0 and panel.preview.n_segments == 3,
             "markers: 2 accepted, 3 segments drawn")
@@ -173,32 +173,32 @@ def step_wb_segment_live(t):
            "in alternating colours")
     # the list follows the threshold, every step, and matches the core on the same curve
     ok, times = True, []
-    for v in list(range(20, 400, 19)) + [222]:
+    for v in list(range(36, 720, 34)) + [400]:  # slider positions: tenths of a degree
         t0 = time.perf_counter()
-        t.set(slider, v, f"Segment threshold {v / 1000}")
-        t.settle(f"Segment proposal at {v / 1000}")
+        t.set(slider, v, f"Segment threshold {v / 10} degrees")
+        t.settle(f"Segment proposal at {v / 10} degrees")
         times.append((time.perf_counter() - t0) * 1e3)
         with t.offloop():
-            want = segment(CTX["curve"], "multiscale", round(v / 1000, 6)).params
+            want = segment(CTX["curve"], "multiscale", round(v / 10, 6) / 180).params
         got = [float(lst.item(i).data(QtCore.Qt.UserRole)) for i in range(lst.count())]
-        ok &= got == [float(x) for x in want] and abs(spin.value() - v / 1000) < 1e-9
+        ok &= got == [float(x) for x in want] and abs(spin.value() - v / 10) < 1e-9
         ok &= panel.preview.n_accepted + panel.preview.n_removed == len(want)
     t.check(ok, "each threshold step: list and markers = core segmentation at that threshold")
     t.say(f"measured: Segment threshold step to list shown (segmentation of a 67-pole curve in the worker + list "
           f"+ Coin markers): "
           f"median {statistics.median(times):.1f} ms, max {max(times):.1f} ms over {len(times)} steps")
-    slider.setValue(60)
-    t.settle("Segment proposal at 0.06")
+    slider.setValue(108)
+    t.settle("Segment proposal at 10.8 degrees")
     n_low = lst.count()
     t.check(n_low >= 2, f"a low threshold (10.8 degrees) proposes {n_low} points")
-    t.shot("wb_02_segment_low_threshold", f"Segment panel, threshold 0.06 (10.8 degrees): {n_low} points proposed")
+    t.shot("wb_02_segment_low_threshold", f"Segment panel, threshold 10.8 degrees: {n_low} points proposed")
     # the user's removal survives a threshold change
-    slider.setValue(222)
-    t.settle("Segment proposal at 0.222")
+    slider.setValue(400)
+    t.settle("Segment proposal at 40 degrees")
     panel.set_checked(0, False)
     t.check(panel.preview.n_accepted == 1 and panel.preview.n_removed == 1, "unchecked point drawn as removed")
-    slider.setValue(250)
-    t.settle("Segment proposal at 0.25")
+    slider.setValue(450)
+    t.settle("Segment proposal at 45 degrees")
     t.check(lst.count() == 2 and lst.item(0).checkState() == QtCore.Qt.Unchecked,
             "removal kept when the threshold moves")
     method.setCurrentIndex(method.findText("thesis"))
@@ -208,7 +208,7 @@ def step_wb_segment_live(t):
     t.check(lst.count() == n_thesis, f"thesis method: {lst.count()} points")
     method.setCurrentIndex(method.findText("multiscale"))
     t.settle("Segment: multiscale proposal")
-    t.check(abs(spin.value() - 40 / 180) < 1e-3, "method change resets the threshold to its default")
+    t.check(abs(spin.value() - 40) < 1e-9, "method change resets the threshold to its default")
     t.check(t.doc_state(doc) == before, "Segment panel open: document unchanged")
     t.click("cancel")
     t.check(not Gui.Control.activeDialog() and t.previews() == 0, "Segment panel and preview gone on Cancel")
@@ -274,6 +274,8 @@ def step_wb_smooth_segment(t):
     t.check("sketchwb Smooth segment:" in text and "select one edge" in text and not Gui.Control.activeDialog(),
             f"two edges selected: the report says to select one ({text.strip()[-120:]!r})")
     panel = _open(t, seg, "Edge2", "Sketchwb_SmoothSegment", "SmoothSegmentTaskPanel", "Smooth segment")
+    mode = t.widget(QtGui.QComboBox, "sketchwbSegMode")
+    mode.setCurrentIndex(mode.findText("level"))
     slider = t.widget(QtGui.QSlider, "sketchwbSegLevelSlider")
     combo = t.widget(QtGui.QComboBox, "sketchwbSegContinuity")
     t.check([combo.itemText(i) for i in range(combo.count())] == ["C0", "C1"], "continuity C0 or C1 only")
@@ -306,6 +308,8 @@ def step_wb_smooth_segment(t):
     t.click("cancel")
     t.check(t.doc_state(doc) == before and t.previews() == 0, "Smooth segment + Cancel changed nothing")
     _open(t, seg, "Edge2", "Sketchwb_SmoothSegment", "SmoothSegmentTaskPanel")
+    mode = t.widget(QtGui.QComboBox, "sketchwbSegMode")
+    mode.setCurrentIndex(mode.findText("level"))
     t.widget(QtGui.QSlider, "sketchwbSegLevelSlider").setValue(250)
     t.click("ok")
     ss = doc.getObject("SmoothSegment")
