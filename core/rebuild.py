@@ -7,9 +7,13 @@ with ``n - d`` equal spans and the best curve on it that follows the source
 by arc length (or by the source's own parameter), the least-squares refit of thesis 2.6
 (:meth:`sketchwb_core.refit.Refitter.fit`) with the source's end points (C0)
 or end points and end tangents (C1) kept, improved where that is not within
-the tolerance by the minimax refit (Lawson's iteration,
-:meth:`~sketchwb_core.refit.Refitter.minimax`).  Every refit approximates the
-source itself, so the degree may differ from the source's and a rational
+the tolerance first by parameter correction (the least-squares refit
+repeated at the foot points of the source's samples on the last refit,
+:func:`foot_parameters`: the refit then follows the true point-to-curve
+distance, not the distance at matched parameters; J. Hoschek's intrinsic
+parametrization, CAGD 5 (1988)), then by the minimax refit (Lawson's
+iteration, :meth:`~sketchwb_core.refit.Refitter.minimax`).  Every refit
+approximates the source itself, so the degree may differ from the source's and a rational
 source is refitted by a polynomial curve.  A source whose parameter runs
 unevenly (CAD edges often do) is followed at equal parameters only with many
 poles; by arc length a few may do, and the default (``"auto"``) tries both.
@@ -54,6 +58,8 @@ __all__ = [
     "PARAMETRIZATIONS",
     "MAX_POLES",
     "ARC_SAMPLES",
+    "FOOT_POINT_ROUNDS",
+    "foot_parameters",
 ]
 
 #: Degrees a rebuild may be asked for (``"keep"`` also takes the source's).
@@ -65,6 +71,12 @@ PARAMETRIZATIONS = ("source", "arclength")
 MAX_POLES = 4096
 #: Pieces a span of the source for its arc length.
 ARC_SAMPLES = 32
+#: Rounds of parameter correction (foot points, then a refit) after a least-squares refit.
+FOOT_POINT_ROUNDS = 5
+#: A round of parameter correction that lowers the certified deviation by less than this share ends them.
+FOOT_POINT_GAIN = 0.01
+#: Newton steps of one foot-point projection.
+FOOT_POINT_NEWTON = 8
 
 
 @dataclass(frozen=True)
@@ -250,6 +262,73 @@ def rebuild_knots(curve: BSplineCurve, n_poles: int, degree: int) -> np.ndarray:
     return np.concatenate([np.full(p + 1, a), inner, np.full(p + 1, b)])
 
 
+def foot_parameters(curve: BSplineCurve, points: np.ndarray, start: np.ndarray,
+                    steps: int = FOOT_POINT_NEWTON) -> np.ndarray:
+    """Parameters of the foot points of ``points`` on ``curve``, near ``start``, in order.
+
+    Newton's method on :math:`g(u) = (C(u) - P) \\cdot C'(u) = 0`, with
+    :math:`g' = C' \\cdot C' + (C - P) \\cdot C''` (The NURBS Book 6.1), for all
+    points at once: a step where :math:`g' \\le 0` is the Gauss-Newton one
+    (:math:`g' = |C'|^2`), a step that does not bring the point closer is
+    halved once and otherwise dropped (up to rounding), the parameters are clamped to the
+    curve's domain, and at the end made non-decreasing along the points (the
+    refit's samples keep their order on the curve).
+
+    Parameters
+    ----------
+    curve : BSplineCurve
+        The curve projected onto.
+    points : numpy.ndarray
+        ``(m, dim)`` points.
+    start : numpy.ndarray
+        ``m`` starting parameters (non-decreasing for ordered points).
+    steps : int
+        The most Newton steps; fewer when every step has become negligible
+        (below ``1e-13`` of the domain).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``m`` parameters in the domain, non-decreasing.
+
+    Examples
+    --------
+    >>> c = BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [2, 0]])
+    >>> foot_parameters(c, np.array([[0.5, 1.0], [1.5, -1.0]]), np.array([0.0, 0.0])).tolist()
+    [0.25, 0.75]
+    """
+    a, b = (float(v) for v in curve.domain)
+    P = np.asarray(points, dtype=float)
+    u = np.clip(np.asarray(start, dtype=float).copy(), a, b)
+    eps = 1e-13 * (b - a)
+
+    def dist2(v: np.ndarray) -> np.ndarray:
+        e = curve(v) - P
+        return np.einsum("ij,ij->i", e, e)
+
+    for _ in range(max(0, int(steps))):
+        e = curve(u) - P
+        d1, d2 = curve(u, 1), curve(u, 2)
+        g = np.einsum("ij,ij->i", e, d1)
+        gn = np.einsum("ij,ij->i", d1, d1)
+        gp = gn + np.einsum("ij,ij->i", e, d2)
+        den = np.where(gp > 0, gp, gn)
+        step = np.where(den > 0, -g / np.where(den > 0, den, 1.0), 0.0)
+        new = np.clip(u + step, a, b)
+        now = np.einsum("ij,ij->i", e, e)
+        slack = now * (1.0 + 1e-9)
+        worse = dist2(new) > slack
+        if np.any(worse):
+            half = np.clip(u + step / 2, a, b)
+            keep_half = worse & (dist2(half) <= slack)
+            new = np.where(worse, np.where(keep_half, half, u), new)
+        moved = float(np.max(np.abs(new - u))) if u.size else 0.0
+        u = new
+        if moved <= eps:
+            break
+    return np.maximum.accumulate(u) if u.size else u
+
+
 def _check_source(curve: Any) -> BSplineCurve:
     if not isinstance(curve, BSplineCurve):
         raise CurveError(f"a rebuild needs a BSplineCurve, got {type(curve).__name__}")
@@ -259,8 +338,8 @@ def _check_source(curve: Any) -> BSplineCurve:
 
 
 def rebuild_refit(curve: BSplineCurve, n_poles: int, degree: Any = 3, continuity: str = "C0",
-                  parametrization: str = "arclength", minimax: bool = True, tol: Optional[float] = None
-                  ) -> tuple[BSplineCurve, float]:
+                  parametrization: str = "arclength", minimax: bool = True, tol: Optional[float] = None,
+                  foot_points: int = FOOT_POINT_ROUNDS) -> tuple[BSplineCurve, float]:
     """One rebuild with a given number of poles, and its certified deviation.
 
     Parameters
@@ -279,7 +358,14 @@ def rebuild_refit(curve: BSplineCurve, n_poles: int, degree: Any = 3, continuity
         Also try the minimax refit (where the least-squares one is farther
         than ``tol``, or always without ``tol``) and keep the closer of the two.
     tol : float, optional
-        The tolerance the minimax refit is tried against.
+        The tolerance the parameter correction and the minimax refit are
+        tried against (always without it).
+    foot_points : int
+        The most rounds of parameter correction after the least-squares
+        refit (``0``: none): the source's samples are projected onto the last
+        refit (:func:`foot_parameters`) and refitted at their foot points'
+        parameters, until a round gains less than :data:`FOOT_POINT_GAIN`;
+        the refit with the smallest certified deviation is kept.
 
     Returns
     -------
@@ -296,35 +382,70 @@ def rebuild_refit(curve: BSplineCurve, n_poles: int, degree: Any = 3, continuity
     d = _degree_of(src, degree)
     r = end_order(continuity)
     n = whole_number(n_poles, "n_poles", minimum=max(d + 1, 2 * (r + 1)))
-    return _Search(src, d, r, _parametrization_of(parametrization), bool(minimax), tol).refit(n)
+    rounds = whole_number(foot_points, "foot_points", minimum=0)
+    return _Search(src, d, r, _parametrization_of(parametrization), bool(minimax), tol, rounds).refit(n)
 
 
 class _Search:
     """Refits of one source at one degree for any number of poles, measured and remembered."""
 
     def __init__(self, src: BSplineCurve, degree: int, order: int, parametrization: str, minimax: bool,
-                 tol: Optional[float]):
+                 tol: Optional[float], foot_points: int = FOOT_POINT_ROUNDS):
         self.src, self.d, self.minimax, self.tol = src, degree, minimax, tol
+        self.foot_points = int(foot_points)
         self.fitter = _DegreeRefitter(_Target(src, parametrization == "arclength"), degree, order)
         self.seen: dict[int, tuple[BSplineCurve, float]] = {}
         self.order: list[int] = []
+
+    def _measure(self, c: BSplineCurve) -> float:
+        return float(hausdorff_bound(self.src, c).value)
+
+    def _corrected(self, t: np.ndarray, first: tuple[BSplineCurve, float]) -> tuple[BSplineCurve, float]:
+        """Parameter correction: refits at the source samples' foot points on the last refit.
+
+        The least-squares nodes' target points keep their weights; their
+        parameters on the rebuild become the foot points on the previous refit
+        (:func:`foot_parameters`), for at most :attr:`foot_points` rounds,
+        ending early when a round lowers the certified deviation by less than
+        :data:`FOOT_POINT_GAIN`; the closest refit is kept.
+        """
+        best = first
+        x, w, Y = self.fitter.nodes_for(t)
+        u, c, prev = np.array(x, dtype=float), first[0], first[1]
+        for _ in range(self.foot_points):
+            if self.tol is not None and best[1] <= self.tol:
+                break
+            u = foot_parameters(c, Y, u)
+            try:
+                nxt = self.fitter.fit(t, nodes=(u, w, Y))
+            except CurveError:
+                break
+            if nxt is None or not np.all(np.isfinite(nxt.poles)):
+                break
+            dev = self._measure(nxt)
+            if dev < best[1]:
+                best = (nxt, dev)
+            if not dev < prev * (1.0 - FOOT_POINT_GAIN):
+                break
+            c, prev = nxt, dev
+        return best
 
     def refit(self, n: int) -> tuple[BSplineCurve, float]:
         if n in self.seen:
             return self.seen[n]
         t = rebuild_knots(self.src, n, self.d)
-        best: Optional[tuple[BSplineCurve, float]] = None
-        cands = [self.fitter.fit(t)]
-        for k, c in enumerate(cands):
-            if c is None:
-                continue
-            dev = float(hausdorff_bound(self.src, c).value)
-            if best is None or dev < best[1]:
-                best = (c, dev)
-            if k == 0 and self.minimax and (self.tol is None or dev > self.tol):
-                cands.append(self.fitter.minimax(t))
-        if best is None:
+        c = self.fitter.fit(t)
+        if c is None:
             raise CurveError(f"{n} poles are too few for the rebuild's end conditions")
+        best = (c, self._measure(c))
+        if self.foot_points > 0 and (self.tol is None or best[1] > self.tol):
+            best = self._corrected(t, best)
+        if self.minimax and (self.tol is None or best[1] > self.tol):
+            m = self.fitter.minimax(t)
+            if m is not None:
+                dev = self._measure(m)
+                if dev < best[1]:
+                    best = (m, dev)
         self.seen[n] = best
         self.order.append(n)
         return best
@@ -346,6 +467,7 @@ def rebuild_to_tolerance(
     *,
     parametrization: str = "auto",
     minimax: bool = True,
+    foot_points: int = FOOT_POINT_ROUNDS,
     progress: Optional[Progress] = None,
 ) -> RebuildResult:
     """The fewest poles on equal knot spans whose refit is within ``tol`` of ``curve``.
@@ -381,6 +503,10 @@ def rebuild_to_tolerance(
     minimax : bool
         Where a pole count's least-squares refit is farther than ``tol``, also
         try its minimax refit and keep the closer one.
+    foot_points : int
+        Where a pole count's least-squares refit is farther than ``tol``,
+        first up to this many rounds of parameter correction
+        (:func:`rebuild_refit`); ``0`` for none.
     progress : callable, optional
         ``progress(done, None, message)`` after each refit.
 
@@ -431,6 +557,7 @@ def rebuild_to_tolerance(
     d = _degree_of(src, degree)
     r = end_order(continuity)
     how = _parametrization_of(parametrization, auto=True)
+    rounds = whole_number(foot_points, "foot_points", minimum=0)
     budget = TimeBudget(max_seconds, progress)
     lo_n = max(d + 1, 2 * (r + 1))
     hi_n = MAX_POLES if allow_more_poles else max(src.n_poles, lo_n)
@@ -441,7 +568,7 @@ def rebuild_to_tolerance(
         if found and (found[0].stopped or found[0].n_poles == lo_n):
             break
         cap = min(hi_n, found[0].n_poles) if found else hi_n
-        res, near = _search_one(src, limit, d, r, h, bool(minimax), budget, lo_n, cap, done)
+        res, near = _search_one(src, limit, d, r, h, bool(minimax), budget, lo_n, cap, done, rounds)
         closest.append(near)
         if res is not None:
             found.append(res)
@@ -457,14 +584,15 @@ def rebuild_to_tolerance(
 
 
 def _search_one(src: BSplineCurve, limit: float, d: int, r: int, how: str, minimax: bool, budget: TimeBudget,
-                lo_n: int, hi_n: int, done: list) -> tuple[Optional[RebuildResult], tuple[float, int]]:
+                lo_n: int, hi_n: int, done: list, foot_points: int = FOOT_POINT_ROUNDS
+                ) -> tuple[Optional[RebuildResult], tuple[float, int]]:
     """The search of :func:`rebuild_to_tolerance` in one parametrization, up to ``hi_n`` poles.
 
     Returns the result (``None`` when no count up to ``hi_n`` is within
     ``limit``) and the smallest deviation found, with its pole count;
     ``done[0]`` counts the refits of every search (the progress reports).
     """
-    search = _Search(src, d, r, how, minimax, limit)
+    search = _Search(src, d, r, how, minimax, limit, foot_points)
     slowest = [0.0]
 
     class _Stop(Exception):

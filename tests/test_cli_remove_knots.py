@@ -185,7 +185,9 @@ def test_rebuild_to_tolerance(tmp_path, capsys):
         inner = np.unique(r.knots)
         np.testing.assert_allclose(np.diff(inner), np.diff(inner)[0], rtol=1e-9)
         brute = brute_hausdorff(c, r)
-        assert brute - 2e-4 <= s["max_deviation"] <= tol and s["fewer_deviation"] > tol
+        assert brute - 2e-4 <= s["max_deviation"] <= tol
+        # one pole fewer misses the tolerance, unless the result already has the fewest the degree allows
+        assert (s["fewer_deviation"] is None and r.n_poles == r.degree + 1) or s["fewer_deviation"] > tol
 
 
 def test_rebuild_text_line_and_more_poles(tmp_path, capsys):

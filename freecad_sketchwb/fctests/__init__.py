@@ -21,6 +21,7 @@ test_periodic         periodic curves as periodic Part B-splines, closed wires s
 test_workbench        Segment, Smooth segment, Remove knots, Info on results, the knot-removal cache
 test_comb             the Curvature comb object, its numbers, Info's fairness lines
 test_properties_import  bad property values (one line, object kept), Segment in degrees, stroke import
+test_rebuild_feature  Remove knots by rebuild: fewest poles on equal spans, its Degree, old documents
 test_replace_edge     Replace edge: a new curve put back into its solid (Part level, document object)
 test_saved_documents  documents saved by earlier versions (``tests/freecad/data``) open and recompute
 test_smooth_tolerance  Smooth in tolerance mode, G1 / G2 ends, matched neighbour edges
@@ -71,6 +72,7 @@ from .test_properties_import import (  # noqa: E402
     TestRemoveKnotsMode,
     TestSegmentCornerAngle,
 )
+from .test_rebuild_feature import TestRebuildFeature, TestRebuildOldDocument  # noqa: E402
 from .test_replace_edge import TestReplaceEdgeFeature, TestReplaceEdgePart  # noqa: E402
 from .test_saved_documents import (  # noqa: E402
     TestSavedBeforeViewProviderChange,
@@ -99,6 +101,8 @@ __all__ = [
     "TestClosedFit",
     "TestClosedSmooth",
     "TestPrimitiveSketch",
+    "TestRebuildFeature",
+    "TestRebuildOldDocument",
     "TestRemovalCache",
     "TestRemoveKnotsFeature",
     "TestRemoveKnotsMode",

@@ -13,11 +13,17 @@ B-spline by :mod:`.sources`):
 ``Method``: ``standard`` (Tiller's local removal), ``lsq`` (the L2-best curve
 on the reduced knots, always fitted to the original), ``optimal`` (the
 thesis's removal on :math:`C''` with the knots re-placed), ``auto`` (every
-available step, the best one kept).  ``Continuity``: the ends keep their
+available step, the best one kept), ``rebuild`` (tolerance mode only: the
+source's knots dropped, the fewest poles on equal knot spans of degree
+``Degree`` - 3 to 7, or ``keep`` for the source's - whose refit is within
+``Tolerance``; :func:`sketchwb_core.rebuild.rebuild_to_tolerance`, at most the
+source's pole count).  ``Continuity``: the ends keep their
 points (C0) or also their tangents (C1).  The result's ``MaxDeviation`` is the
 core's certified two-sided distance (never below the true one), ``RemovedCount``
 the poles removed.  The property editor shows the amount of the object's mode
-only (``Count`` or ``Tolerance``; the other one is hidden).
+only (``Count`` or ``Tolerance``; the other one is hidden), and ``Degree``
+only with the method ``rebuild``.  Documents saved before ``rebuild`` existed
+get it among their ``Method`` choices (and ``Degree``) when they open.
 :func:`run_removal` keeps its last results (keyed by the curve, bit for bit,
 and the settings), so the panel's computation is the one OK commits.
 
@@ -31,17 +37,58 @@ from __future__ import annotations
 import hashlib
 import threading
 from collections import OrderedDict
+from dataclasses import dataclass
 from typing import Any
 
 from .base import INPUT_GROUP, RESULT_GROUP, FeatureProxy
 from .base import add_enum_property, add_property, link_value, new_feature, normalise_links, set_hidden
 
 __all__ = ["make_remove_knots", "RemoveKnotsFeature", "run_removal", "curve_fingerprint", "clear_cache",
-           "CACHE_STATS", "MODES", "METHODS", "CONTINUITIES"]
+           "CACHE_STATS", "MODES", "METHODS", "CONTINUITIES", "DEGREES", "DEFAULT_DEGREE", "RebuildRemoval"]
 
 MODES = ("count", "tolerance")
-METHODS = ("auto", "standard", "lsq", "optimal")
+METHODS = ("auto", "standard", "lsq", "optimal", "rebuild")
 CONTINUITIES = ("C0", "C1")
+#: ``Degree`` of the method ``rebuild``: ``keep`` (the source's) or 3 to 7.
+DEGREES = ("3", "4", "5", "6", "7", "keep")
+DEFAULT_DEGREE = "3"
+
+
+@dataclass(frozen=True)
+class RebuildRemoval:
+    """A rebuild (:class:`sketchwb_core.rebuild.RebuildResult`) read like a knot removal.
+
+    Attributes
+    ----------
+    curve : BSplineCurve
+        The rebuilt curve.
+    poles_before, poles_after : int
+        Poles of the source and of the rebuild.
+    max_deviation : float
+        The rebuild's certified two-sided distance to the source.
+    method : str
+        ``rebuild d<degree> <parametrization>``.
+    rebuild : RebuildResult
+        The core's whole answer.
+    """
+
+    curve: Any
+    poles_before: int
+    poles_after: int
+    max_deviation: float
+    method: str
+    rebuild: Any
+
+
+def _degree(value: Any):
+    from sketchwb_core.bspline import CurveError
+
+    text = str(value).strip().lower()
+    if text in ("keep", "none"):
+        return "keep"
+    if text in DEGREES:
+        return int(text)
+    raise CurveError(f"degree must be one of {', '.join(DEGREES)}; got {value!r}")
 
 
 def _choice(value: Any, choices: tuple, what: str) -> str:
@@ -77,9 +124,13 @@ def clear_cache() -> None:
         _CACHE.clear()
 
 
-def run_removal(curve, mode: str, count: int, tolerance: float, method: str, continuity: str):
+def run_removal(curve, mode: str, count: int, tolerance: float, method: str, continuity: str,
+                degree: Any = DEFAULT_DEGREE):
     """:func:`sketchwb_core.knot_removal.remove_knots` with the feature's settings; the
-    :class:`~sketchwb_core.knot_removal.KnotRemovalResult`.
+    :class:`~sketchwb_core.knot_removal.KnotRemovalResult`.  ``method="rebuild"``
+    (``mode="tolerance"`` only): :func:`sketchwb_core.rebuild.rebuild_to_tolerance`
+    of degree ``degree`` (3 to 7 or ``"keep"``; unused by the other methods) as a
+    :class:`RebuildRemoval`.
 
     The removal is a function of the curve (bit for bit) and the settings, so
     the last :data:`CACHE_SIZE` results are kept and returned again for the
@@ -100,14 +151,22 @@ def run_removal(curve, mode: str, count: int, tolerance: float, method: str, con
         amount = real_number(tolerance, "tolerance")
         if not amount > 0:
             raise CurveError(f"the tolerance must be a distance > 0, got {tolerance!r}")
-    key = (curve_fingerprint(curve), mode, amount, method, continuity)
+    if method == "rebuild":
+        if mode != "tolerance":
+            raise CurveError("the method rebuild works by tolerance only: set the mode to tolerance")
+        deg = _degree(degree)
+    else:
+        deg = None
+    key = (curve_fingerprint(curve), mode, amount, method, continuity, deg)
     with _LOCK:
         hit = _CACHE.get(key)
         if hit is not None:
             _CACHE.move_to_end(key)
             CACHE_STATS["hits"] += 1
             return hit
-    if mode == "count":
+    if method == "rebuild":
+        res = _rebuild(curve, amount, deg, continuity)
+    elif mode == "count":
         res = remove_knots(curve, count=amount, method=method, continuity=continuity)
     else:
         res = remove_knots(curve, tol=amount, method=method, continuity=continuity)
@@ -119,8 +178,18 @@ def run_removal(curve, mode: str, count: int, tolerance: float, method: str, con
     return res
 
 
+def _rebuild(curve, tol: float, degree: Any, continuity: str) -> RebuildRemoval:
+    from sketchwb_core.rebuild import rebuild_to_tolerance
+
+    r = rebuild_to_tolerance(curve, tol, degree=degree, continuity=continuity)
+    return RebuildRemoval(curve=r.curve, poles_before=int(curve.n_poles), poles_after=int(r.n_poles),
+                          max_deviation=float(r.deviation), method=f"rebuild d{r.degree} {r.parametrization}",
+                          rebuild=r)
+
+
 def make_remove_knots(source: Any, count: int | None = None, tolerance: float | None = None,
-                      method: str = "auto", continuity: str = "C0", doc=None, name: str = "RemoveKnots"):
+                      method: str = "auto", continuity: str = "C0", doc=None, name: str = "RemoveKnots",
+                      degree: Any = DEFAULT_DEGREE):
     """Create a Remove knots object (not recomputed; call ``doc.recompute()``).
 
     Parameters
@@ -131,8 +200,11 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
         Knot copies to remove; or
     tolerance : float, optional
         Largest distance (mm) the curve may move.  Exactly one of the two.
-    method : {"auto", "standard", "lsq", "optimal"}
+    method : {"auto", "standard", "lsq", "optimal", "rebuild"}
+        ``rebuild`` takes a tolerance only.
     continuity : {"C0", "C1"}
+    degree : {3, 4, 5, 6, 7, "keep"}
+        The degree of a rebuild (unused by the other methods).
 
     Raises
     ------
@@ -151,8 +223,9 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
     mode = "count" if count is not None else "tolerance"
     method = _choice(method, METHODS, "method")
     continuity = _choice(continuity, CONTINUITIES, "continuity")
+    deg = str(_degree(degree))
     run_removal(curve, mode, 0 if count is None else count, 0.0 if tolerance is None else tolerance,
-                method, continuity)  # validates everything before the object exists
+                method, continuity, deg)  # validates everything before the object exists
     obj = new_feature(doc, name, RemoveKnotsFeature)
     obj.Source = link_value(links)
     obj.Mode = mode
@@ -162,6 +235,7 @@ def make_remove_knots(source: Any, count: int | None = None, tolerance: float | 
         obj.Tolerance = float(tolerance)
     obj.Method = method
     obj.Continuity = continuity
+    obj.Degree = deg
     return obj
 
 
@@ -180,7 +254,14 @@ class RemoveKnotsFeature(FeatureProxy):
         add_property(obj, "App::PropertyLength", "Tolerance", INPUT_GROUP,
                      "Largest distance the curve may move (Mode tolerance)", 0.1)
         add_enum_property(obj, "Method", "Removal step: auto (best of all), standard (Tiller), lsq (least squares), "
-                          "optimal (thesis 2.6)", METHODS, "auto")
+                          "optimal (thesis 2.6); rebuild: the fewest poles on equal knot spans (Mode tolerance)",
+                          METHODS, "auto")
+        if tuple(obj.getEnumerationsOfProperty("Method")) != METHODS:  # saved before rebuild
+            kept = obj.Method
+            obj.Method = list(METHODS)
+            obj.Method = kept
+        add_enum_property(obj, "Degree", "Method rebuild: the degree of the result, 3 to 7, or keep (the source's)",
+                          DEGREES, DEFAULT_DEGREE)
         add_enum_property(obj, "Continuity", "The ends keep their points (C0) or also their tangents (C1)",
                           CONTINUITIES, "C0")
         add_property(obj, "App::PropertyInteger", "PolesBefore", RESULT_GROUP, "Poles of the source curve",
@@ -199,13 +280,16 @@ class RemoveKnotsFeature(FeatureProxy):
         self.show_mode(obj)
 
     def show_mode(self, obj) -> None:
-        """Show the amount of the current mode (``Count`` or ``Tolerance``), hide the other."""
+        """Show the amount of the current mode (``Count`` or ``Tolerance``), hide the other;
+        ``Degree`` only with the method ``rebuild``."""
         if "Mode" in obj.PropertiesList:
             set_hidden(obj, "Count", obj.Mode != "count")
             set_hidden(obj, "Tolerance", obj.Mode != "tolerance")
+        if "Method" in obj.PropertiesList:
+            set_hidden(obj, "Degree", obj.Method != "rebuild")
 
     def property_changed(self, obj, prop: str) -> None:
-        if prop == "Mode":
+        if prop in ("Mode", "Method"):
             self.show_mode(obj)
 
     def restored(self, obj) -> None:
@@ -216,7 +300,8 @@ class RemoveKnotsFeature(FeatureProxy):
         from .sources import resolve_curve
 
         src = resolve_curve(obj.Source, what="Remove knots")
-        res = run_removal(src.curve, obj.Mode, obj.Count, float(obj.Tolerance), obj.Method, obj.Continuity)
+        res = run_removal(src.curve, obj.Mode, obj.Count, float(obj.Tolerance), obj.Method, obj.Continuity,
+                          getattr(obj, "Degree", DEFAULT_DEGREE))
         self.store(obj, pb.to_edge(res.curve), PolesBefore=int(res.poles_before),
                    PolesAfter=int(res.poles_after), RemovedCount=int(res.poles_before - res.poles_after),
                    MaxDeviation=float(res.max_deviation), UsedMethod=str(res.method),

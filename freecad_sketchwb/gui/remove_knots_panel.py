@@ -1,5 +1,7 @@
 """The Remove knots task panel: count or tolerance, method, continuity, live readout.
 
+The method ``rebuild`` (by tolerance only) has a degree control, shown for it alone.
+
 Every change of an input runs :func:`~freecad_sketchwb.features.remove_knots.run_removal`
 on the source curve (resolved once when the panel opens) and shows the poles
 before and after, the true two-sided deviation and the method that made the
@@ -50,7 +52,8 @@ class RemoveKnotsTaskPanel(PreviewPanel):
     TRANSACTION = "Remove knots"
 
     def __init__(self, links: Sequence[tuple[Any, Sequence[str]]], mode: str = "tolerance", count: int | None = None,
-                 tolerance: float | None = None, method: str = "auto", continuity: str = "C0", edit_object=None):
+                 tolerance: float | None = None, method: str = "auto", continuity: str = "C0", edit_object=None,
+                 degree: str | None = None):
         from freecad_sketchwb.features.sources import resolve_curve
 
         self.links = [(o, tuple(s)) for o, s in links]
@@ -61,15 +64,17 @@ class RemoveKnotsTaskPanel(PreviewPanel):
 
         draw_on_top(self.preview.root)
         try:
-            self._build(mode, count, tolerance, method, continuity)
+            if degree is None:
+                degree = str(getattr(edit_object, "Degree", "3"))
+            self._build(mode, count, tolerance, method, continuity, str(degree))
         except BaseException:
             self.abandon()
             raise
 
-    def _build(self, mode, count, tolerance, method, continuity) -> None:
+    def _build(self, mode, count, tolerance, method, continuity, degree) -> None:
         import numpy as np
 
-        from freecad_sketchwb.features.remove_knots import CONTINUITIES, METHODS, MODES
+        from freecad_sketchwb.features.remove_knots import CONTINUITIES, DEGREES, METHODS, MODES
 
         c = self.curve
         self.n_inner = int(c.knots.size - 2 * (c.degree + 1))
@@ -98,7 +103,17 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self.layout.addLayout(spin_row("Tolerance:", self.tol_spin))
         self.method_combo = combo_row(self.layout, "Method:", "sketchwbRkMethod", METHODS,
                                       "auto: the best of every available step; standard: Tiller; "
-                                      "lsq: least-squares refit; optimal: the thesis's method (2.6)")
+                                      "lsq: least-squares refit; optimal: the thesis's method (2.6); "
+                                      "rebuild (by tolerance): the fewest poles on equal knot spans")
+        self.degree_combo = QtGui.QComboBox()
+        self.degree_combo.setObjectName("sketchwbRkDegree")
+        self.degree_combo.addItems(list(DEGREES))
+        self.degree_combo.setToolTip("rebuild: the degree of the result, 3 to 7, or keep (the source's)")
+        self.degree_label = QtGui.QLabel("Degree:")
+        row = QtGui.QHBoxLayout()
+        row.addWidget(self.degree_label)
+        row.addWidget(self.degree_combo, 1)
+        self.layout.addLayout(row)
         self.cont_combo = combo_row(self.layout, "Continuity at the ends:", "sketchwbRkContinuity", CONTINUITIES,
                                     "The ends keep their points (C0) or also their tangents (C1)")
         self.readout = add_label(self.layout, "", "sketchwbRkReadout")
@@ -116,23 +131,29 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self.tol_spin.setValue(float(f"{5e-3 * diag:.2g}") if tolerance is None else float(tolerance))
         select_text(self.method_combo, method)
         select_text(self.cont_combo, continuity)
+        select_text(self.degree_combo, degree)
         self._update_enabled()
         self._debounce = self.timer(DEBOUNCE_MS, self._start)
         self.mode_combo.currentIndexChanged.connect(self._on_mode)
         for sig in (self.count_spin.valueChanged, self.tol_spin.valueChanged,
-                    self.method_combo.currentIndexChanged, self.cont_combo.currentIndexChanged):
+                    self.method_combo.currentIndexChanged, self.cont_combo.currentIndexChanged,
+                    self.degree_combo.currentIndexChanged):
             sig.connect(lambda _v: self.refresh())
+        self.method_combo.currentIndexChanged.connect(lambda _v: self._update_enabled())
         self.refresh()
 
     # ----------------------------------------------------------- inputs
     def settings(self) -> tuple:
         return (self.mode_combo.currentText(), int(self.count_spin.value()), round(float(self.tol_spin.value()), 9),
-                self.method_combo.currentText(), self.cont_combo.currentText())
+                self.method_combo.currentText(), self.cont_combo.currentText(), self.degree_combo.currentText())
 
     def _update_enabled(self) -> None:
         by_count = self.mode_combo.currentText() == "count"
         self.count_spin.setEnabled(by_count)
         self.tol_spin.setEnabled(not by_count)
+        rebuild = self.method_combo.currentText() == "rebuild"
+        self.degree_combo.setVisible(rebuild)
+        self.degree_label.setVisible(rebuild)
 
     def _on_mode(self, _index: int) -> None:
         self._update_enabled()
@@ -230,8 +251,10 @@ class RemoveKnotsTaskPanel(PreviewPanel):
                 P, K = np.c_[P, np.zeros(n)], np.c_[K, np.zeros(K.shape[0])]
             self.preview.set_points(P)
             self.preview.set_markers(K)
+            gone = res.poles_before - res.poles_after
+            what = f"{gone} poles fewer, rebuilt" if key[3] == "rebuild" else f"{gone} knots removed"
             self.readout.setText(
-                f"Poles: {res.poles_before} -> {res.poles_after} ({res.poles_before - res.poles_after} knots removed)\n"
+                f"Poles: {res.poles_before} -> {res.poles_after} ({what})\n"
                 f"Max deviation: {res.max_deviation:.4g} mm (two-sided, certified); method {res.method}\n"
                 + (f"computed in {ms:.0f} ms" if ms >= 1.0 else "the same settings' earlier result")
             )
@@ -266,11 +289,14 @@ class RemoveKnotsTaskPanel(PreviewPanel):
         self._update_busy()
 
     def commands(self) -> list[str]:
-        mode, count, tol, method, cont = self.settings()
+        mode, count, tol, method, cont, degree = self.settings()
         if self.edit_object is not None:
             amount = {"Count": count} if mode == "count" else {"Tolerance": tol}
+            if method == "rebuild" or "Degree" in self.edit_object.PropertiesList:
+                amount["Degree"] = degree
             return self.edit_commands(Mode=mode, Method=method, Continuity=cont, **amount)
         amount = f"count={count!r}" if mode == "count" else f"tolerance={tol!r}"
+        extra = f", degree={degree!r}" if method == "rebuild" else ""
         return self.make_commands("remove_knots", "make_remove_knots",
-                                  f"{amount}, method={method!r}, continuity={cont!r}")
+                                  f"{amount}, method={method!r}, continuity={cont!r}{extra}")
 

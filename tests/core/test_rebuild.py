@@ -11,7 +11,7 @@ from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
 from sketchwb_core.bspline import BSplineCurve, CurveError
-from sketchwb_core.rebuild import MAX_POLES, RebuildResult, rebuild_refit, rebuild_to_tolerance
+from sketchwb_core.rebuild import MAX_POLES, RebuildResult, foot_parameters, rebuild_refit, rebuild_to_tolerance
 
 
 # ------------------------------------------------------------------ oracles
@@ -166,11 +166,12 @@ def test_within_tol_and_fewer_fails(make, degree, continuity, how):
 
 
 def test_independent_l2_is_the_refit():
-    """Without minimax, a rebuild's curve is the constrained L2 refit (independent dense least squares)."""
+    """Without minimax and parameter correction, a rebuild's curve is the constrained L2 refit
+    (independent dense least squares)."""
     src = wave_2d()
     for r, cont in ((0, "C0"), (1, "C1")):
         for how in ("source", "arclength"):
-            c, dev = rebuild_refit(src, 12, 4, cont, parametrization=how, minimax=False)
+            c, dev = rebuild_refit(src, 12, 4, cont, parametrization=how, minimax=False, foot_points=0)
             ref = independent_l2(src, 12, 4, r, how == "arclength")
             assert np.abs(c.poles - ref.poles).max() < 1e-6 * _diag(src)
             assert dev >= brute_hausdorff(src, c) * (1 - 1e-9)
@@ -294,3 +295,85 @@ def test_bad_curves():
 
 def test_max_poles_constant():
     assert MAX_POLES >= 1024
+
+
+# ------------------------------------------------------------------ parameter correction
+def test_foot_parameters_orthogonal_and_nearest():
+    """Foot points of points off a smooth curve: the residual is orthogonal to the tangent (1e-8
+    relative) and as near as the nearest of 400001 dense samples (golden-section refined)."""
+    src = wave_2d()
+    u0 = np.linspace(0.02, 0.98, 300)
+    n = src(u0, 1)[:, ::-1] * [1, -1]
+    P = src(u0) + 0.05 * np.sin(7 * u0)[:, None] * n / np.linalg.norm(n, axis=1, keepdims=True)
+    start = np.clip(u0 + 0.01 * np.cos(5 * u0), 0, 1)
+    u = foot_parameters(src, P, start)
+    assert np.all(np.diff(u) >= 0) and u.min() >= 0 and u.max() <= 1
+    e, d1 = src(u) - P, src(u, 1)
+    cos = np.abs(np.einsum("ij,ij->i", e, d1)) / (np.linalg.norm(e, axis=1) * np.linalg.norm(d1, axis=1))
+    assert cos.max() < 1e-8
+    dense = np.linspace(0, 1, 400001)
+    _, idx = cKDTree(src(dense)).query(P)
+    near = np.linalg.norm(src(dense[idx]) - P, axis=1)
+    assert np.all(np.linalg.norm(e, axis=1) <= near + 1e-12)
+    assert np.all(np.linalg.norm(e, axis=1) >= near - 1e-6)
+
+
+def test_foot_parameters_clamped_and_ordered():
+    """Points beyond a segment's ends project onto its end points; the parameters are non-decreasing."""
+    c = BSplineCurve(1, [0, 0, 1, 1], [[0, 0], [2, 0]])
+    P = np.array([[-1.0, 1.0], [0.5, 2.0], [1.0, -1.0], [3.0, 0.5]])
+    u = foot_parameters(c, P, np.array([0.5, 0.5, 0.5, 0.5]))
+    np.testing.assert_allclose(u, [0.0, 0.25, 0.5, 1.0], atol=1e-15)
+
+
+def _uneven() -> BSplineCurve:
+    s = np.linspace(0, 1, 14) ** 1.7
+    t = np.r_[[0.0] * 4, np.linspace(0, 1, 12)[1:-1] ** 1.3, [1.0] * 4]
+    return BSplineCurve(3, t, np.c_[3 * s, np.sin(5 * s) + 0.3 * s ** 2, 0.4 * np.cos(3 * s)])
+
+
+@pytest.mark.parametrize("make, n, degree, continuity, how", [
+    (wave_2d, 7, 3, "C0", "arclength"), (wave_2d, 9, 4, "C1", "source"),
+    (_uneven, 6, 3, "C0", "source"), (_uneven, 8, 5, "C1", "arclength"), (helix_3d, 8, 3, "C0", "arclength"),
+])
+def test_corrected_refit_never_worse(make, n, degree, continuity, how):
+    """Parameter correction: certified deviation never above the plain least-squares refit's, measured
+    by brute force too, end conditions exact."""
+    src = make()
+    plain, dev0 = rebuild_refit(src, n, degree, continuity, parametrization=how, minimax=False, foot_points=0)
+    corr, dev1 = rebuild_refit(src, n, degree, continuity, parametrization=how, minimax=False, foot_points=5)
+    assert dev1 <= dev0
+    b0, b1 = brute_hausdorff(src, plain), brute_hausdorff(src, corr)
+    assert b1 <= dev1 * (1 + 1e-6) + 1e-12
+    assert b1 <= b0 * (1 + 1e-3)
+    assert corr.n_poles == n and corr.degree == degree
+    a, b = src.domain
+    for u in (a, b):
+        np.testing.assert_allclose(corr(u), src(u), rtol=0, atol=1e-12 * _diag(src))
+        if continuity == "C1":
+            want = src(u, 1) if how == "source" else ByArc(src)(u, 1)
+            np.testing.assert_allclose(corr(u, 1), want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
+
+
+def test_correction_helps_and_is_within_tol():
+    """On a source whose parameter runs unevenly, correction lowers the deviation at equal poles, and a
+    rebuild to a tolerance with it is within tol by brute force, with no more poles than without."""
+    for make, n, how in ((wave_2d, 8, "source"), (_uneven, 6, "arclength")):
+        src = make()
+        plain, dev0 = rebuild_refit(src, n, 3, "C0", parametrization=how, minimax=False, foot_points=0)
+        corr, dev1 = rebuild_refit(src, n, 3, "C0", parametrization=how, minimax=False, foot_points=5)
+        assert dev1 < 0.8 * dev0
+        assert brute_hausdorff(src, corr) < 0.8 * brute_hausdorff(src, plain)
+    src = _uneven()
+    tol = 2e-3 * _diag(src)
+    with_fp = rebuild_to_tolerance(src, tol, allow_more_poles=True)
+    without = rebuild_to_tolerance(src, tol, allow_more_poles=True, foot_points=0)
+    assert brute_hausdorff(src, with_fp.curve) <= tol
+    assert with_fp.n_poles <= without.n_poles
+
+
+def test_foot_points_bad_input():
+    with pytest.raises(CurveError, match=r"^foot_points must be"):
+        rebuild_to_tolerance(wave_2d(), 1e-3, foot_points=-1)
+    with pytest.raises(CurveError, match=r"^foot_points must be"):
+        rebuild_refit(wave_2d(), 6, 3, foot_points="many")
