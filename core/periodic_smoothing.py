@@ -66,7 +66,7 @@ from .periodic import (
     periodic_level_of_pole_count,
 )
 from .sketch_constraints import TANGENT_DEG
-from .smoothing import DEVIATION_RTOL, SEARCH_BISECTIONS, resolve_level
+from .smoothing import DEVIATION_RTOL, resolve_level, smoothest_fraction
 
 __all__ = [
     "SeamInfo",
@@ -534,13 +534,7 @@ def smooth_closed_to_tolerance(
             break
         best = float(j)
     if failed is not None:
-        lo, hi = float(failed), best
-        for _ in range(SEARCH_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if d(mid) <= tu:
-                best = hi = mid
-            else:
-                lo = mid
+        best = smoothest_fraction(float(failed), best, lambda L: d(L) <= tu)
     return _result(dec, best).scaled(scale)
 
 

@@ -49,6 +49,7 @@ from .checks import whole_number
 from .distance_certified import hausdorff_bound
 from .fit_tolerance import checked_tolerance, default_tolerance
 from .multires import Multiresolution, parse_continuity
+from .smoothing import SEARCH_BISECTIONS, smoothest_fraction
 from .splitting import SegmentSmoothing, smooth_segment
 
 __all__ = [
@@ -60,8 +61,6 @@ __all__ = [
     "SEARCH_BISECTIONS",
 ]
 
-#: Bisection steps on the real level between two integer levels (``2**-6`` of a level).
-SEARCH_BISECTIONS = 6
 #: Samples of a segment for its default tolerance (its bounding diagonal).
 _DIAGONAL_SAMPLES = 257
 
@@ -195,13 +194,7 @@ class SegmentToleranceSearch:
             )
         best = float(found)
         if found > 0:
-            lo, hi = float(found - 1), float(found)
-            for _ in range(SEARCH_BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                if self.deviation(self.at(mid, cont)) <= t:
-                    best = hi = mid
-                else:
-                    lo = mid
+            best = smoothest_fraction(float(found - 1), best, lambda L: self.deviation(self.at(L, cont)) <= t)
         res = smooth_segment(self.segments, self.index, best, cont)
         new = res.segments[self.index]
         return SegmentTolerance(res.segments, self.index, best, cont, t, self.deviation(new),

@@ -107,6 +107,7 @@ __all__ = [
     "DEFAULT_REL_TOL",
     "MAX_DEFAULT_STRENGTH",
     "SEARCH_BISECTIONS",
+    "smoothest_fraction",
     "CONIC_REL_TOL",
 ]
 
@@ -629,14 +630,27 @@ def _to_tolerance(
         raise CurveError(f"the finest level already deviates {top * scale:.3g}, more than {tol:.3g}")
     best = float(found)
     if found > lowest:
-        lo, hi = float(found - 1), best
-        for _ in range(SEARCH_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if dist(mid) <= t:
-                best = hi = mid
-            else:
-                lo = mid
+        best = smoothest_fraction(float(found - 1), best, lambda L: dist(L) <= t)
     return _result(dec, unit, best, cont, finest, mr, dist(best))
+
+
+def smoothest_fraction(lo: float, hi: float, within) -> float:
+    """The smoothest real level in ``(lo, hi]`` found within a tolerance, by bisection.
+
+    ``within(hi)`` holds and ``within(lo)`` does not; :data:`SEARCH_BISECTIONS`
+    halvings of the interval keep the lowest level tried for which ``within``
+    holds (the deviation is continuous in the level; where it is not
+    monotone the answer can only be less smooth, never outside the tolerance).
+    All levels in ``(lo, hi]`` have the poles of level ``ceil(hi)``.
+    """
+    best = hi
+    for _ in range(SEARCH_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if within(mid):
+            best = hi = mid
+        else:
+            lo = mid
+    return best
 
 
 def _plane_basis(P: np.ndarray, rel_tol: float) -> tuple[np.ndarray, np.ndarray] | None:

@@ -23,7 +23,6 @@ from typing import Iterable
 
 import numpy as np
 
-import FreeCAD
 import Part
 
 from sketchwb_core.bspline import CurveError
@@ -45,13 +44,6 @@ __all__ = [
 UNIFORM_KNOT_REL_TOL = 1e-12
 
 
-def _vectors(poles: np.ndarray) -> list:
-    P = np.asarray(poles, dtype=float)
-    if P.shape[1] == 2:
-        return [FreeCAD.Vector(float(x), float(y), 0.0) for x, y in P]
-    return [FreeCAD.Vector(float(x), float(y), float(z)) for x, y, z in P]
-
-
 def to_periodic_geometry(curve: PeriodicCurve) -> "Part.BSplineCurve":
     """The periodic curve as a periodic ``Part.BSplineCurve`` on ``[0, 1]`` (exact; module doc)."""
     if not isinstance(curve, PeriodicCurve):
@@ -60,7 +52,7 @@ def to_periodic_geometry(curve: PeriodicCurve) -> "Part.BSplineCurve":
     bs = Part.BSplineCurve()
     try:
         bs.buildFromPolesMultsKnots(
-            _vectors(curve.periodic_poles), [1] * (m + 1), [float(k) for k in curve.periodic_knots], True, 3
+            pb.vector_list(curve.periodic_poles), [1] * (m + 1), [float(k) for k in curve.periodic_knots], True, 3
         )
     except Part.OCCError as err:
         raise CurveError(f"OpenCASCADE refused the periodic B-spline ({curve!r}): {err}") from err

@@ -373,7 +373,43 @@ def display_samples(finest: int) -> int:
     return int(min(MAX_DISPLAY_SAMPLES, max(MIN_DISPLAY_SAMPLES, 8 * 2**finest + 1)))
 
 
-class SmoothSession:
+class _PreviewModel:
+    """What the two preview models share: the source (resolved here unless given), the display
+    samples ``u`` (set by the subclass), the certified deviation of a result."""
+
+    def _take_source(self, links: Any, curve, resolved):
+        """Resolve the source (a worker may pass ``resolved``: no document object is touched then)."""
+        from .sources import resolve_curve
+
+        self.description = ""
+        self.conversion = None
+        if resolved is None and curve is None:
+            resolved = resolve_curve(normalise_links(links), what="Smooth")
+        if resolved is not None:
+            curve = resolved.curve
+            self.description = resolved.description
+            self.conversion = resolved.conversion
+        self.source = curve
+        return curve
+
+    def points_of_curve(self, curve):
+        """Display points of any curve on its parameter range (the samples of the preview)."""
+        a, b = curve.domain
+        return display_points(curve(a + self.u * (b - a)))
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.u.size)
+
+    def deviation(self, level: float, continuity: str = "none") -> float:
+        """Hausdorff distance of the result (:meth:`curve`) from the source, certified (as the object reports)."""
+        from sketchwb_core.distance_certified import hausdorff_bound
+        from sketchwb_core.smoothing import DEVIATION_RTOL
+
+        return hausdorff_bound(self.curve(level, continuity), self.source, DEVIATION_RTOL).value
+
+
+class SmoothSession(_PreviewModel):
     """The preview's model of one source: refit, levels, display matrices.
 
     Parameters
@@ -401,17 +437,7 @@ class SmoothSession:
 
         from sketchwb_core.multires import Multiresolution, level_knots
 
-        from .sources import resolve_curve
-
-        self.description = ""
-        self.conversion = None
-        if resolved is None and curve is None:
-            resolved = resolve_curve(normalise_links(links), what="Smooth")
-        if resolved is not None:
-            curve = resolved.curve
-            self.description = resolved.description
-            self.conversion = resolved.conversion
-        self.source = curve
+        curve = self._take_source(links, curve, resolved)
         refit = Multiresolution.of_curve(curve)
         self.fine, self.refit_deviation, self.mr = refit.refit, refit.refit_deviation, refit.multires
         from sketchwb_core.smoothing import pole_cap
@@ -440,14 +466,6 @@ class SmoothSession:
 
         return smooth_within(self.source, tol, continuity, match=self.match, closed=closed)
 
-    def points_of_curve(self, curve):
-        """Display points of any curve on the source's parameter range (the samples of the preview)."""
-        a, b = curve.domain
-        return display_points(curve(a + self.u * (b - a)))
-
-    @property
-    def n_samples(self) -> int:
-        return int(self.u.size)
 
     def poles(self, level: float, continuity: str):
         """``(k, poles)``: the result's poles on the knots of level ``k = ceil(level)``."""
@@ -500,15 +518,9 @@ class SmoothSession:
         D = P - self.mr.levels[self.mr.finest]
         return float(np.sqrt(np.max(np.einsum("ij,ij->i", D, D)))) + self.refit_bound()
 
-    def deviation(self, level: float, continuity: str) -> float:
-        """Hausdorff distance of the result from the source, certified (as the object reports)."""
-        from sketchwb_core.distance_certified import hausdorff_bound
-        from sketchwb_core.smoothing import DEVIATION_RTOL
-
-        return hausdorff_bound(self.curve(level, continuity), self.source, DEVIATION_RTOL).value
 
 
-class PeriodicSmoothSession:
+class PeriodicSmoothSession(_PreviewModel):
     """The preview's model of a closed source with a smooth seam: its periodic levels.
 
     The same interface as :class:`SmoothSession` (the Smooth panel takes
@@ -528,17 +540,7 @@ class PeriodicSmoothSession:
         from sketchwb_core.periodic import PeriodicMultiresolution, periodic_design_matrix
         from sketchwb_core.periodic_smoothing import closed_pole_cap, refit_closed
 
-        from .sources import resolve_curve
-
-        self.description = ""
-        self.conversion = None
-        if resolved is None and curve is None:
-            resolved = resolve_curve(normalise_links(links), what="Smooth")
-        if resolved is not None:
-            curve = resolved.curve
-            self.description = resolved.description
-            self.conversion = resolved.conversion
-        self.source = curve
+        curve = self._take_source(links, curve, resolved)
         self.scale = magnitude_scale(curve.poles)
         fit, dev = refit_closed(curve.scaled(1.0 / self.scale))  # as smooth_closed: on the unit-scaled curve
         self._mr = PeriodicMultiresolution.from_curve(fit)
@@ -564,14 +566,6 @@ class PeriodicSmoothSession:
 
         return smooth_within(self.source, tol, continuity, closed=closed)
 
-    def points_of_curve(self, curve):
-        """Display points of any curve on its parameter range (the samples of the preview)."""
-        a, b = curve.domain
-        return display_points(curve(a + self.u * (b - a)))
-
-    @property
-    def n_samples(self) -> int:
-        return int(self.u.size)
 
     def pole_count(self, level: int) -> int:
         """Poles of level ``level``."""
@@ -620,9 +614,3 @@ class PeriodicSmoothSession:
         D = P - self._mr.levels[self._mr.finest] * self.scale
         return float(np.sqrt(np.max(np.einsum("ij,ij->i", D, D)))) + self.refit_bound()
 
-    def deviation(self, level: float, continuity: str = "none") -> float:
-        """Hausdorff distance of the result from the source, certified (as the object reports)."""
-        from sketchwb_core.distance_certified import hausdorff_bound
-        from sketchwb_core.smoothing import DEVIATION_RTOL
-
-        return hausdorff_bound(self.curve(level, continuity), self.source, DEVIATION_RTOL).value
